@@ -1,0 +1,194 @@
+// macrocal compare: the paper's table of methods for any data set.
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "macrocal/atomic_file.h"
+#include "macrocal/comparison.h"
+
+namespace macrocal::cli {
+namespace {
+
+struct CompareArgs {
+  ModelFlags model;
+  std::vector<std::string> methods;
+  std::string gauge = "sum-to-zero";
+  int folds = 5;
+  uint64_t seed = 1;
+  std::string input;
+  std::string output = "-";
+  std::string format = "text";
+};
+
+nlohmann::json SummaryJson(const ErrorSummary& s) {
+  return {{"avg_rel_error", s.avg_rel_error},
+          {"rmse", s.rmse},
+          {"max_abs_error", s.max_abs_error},
+          {"median_abs_error", s.median_abs_error},
+          {"evaluated", s.evaluated},
+          {"total", s.total},
+          {"coverage", s.coverage()}};
+}
+
+std::string Percent(double v) {
+  char b[32];
+  std::snprintf(b, sizeof(b), "%.1f %%", 100 * v);
+  return b;
+}
+
+std::string Num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof(b), "%.4g", v);
+  return b;
+}
+
+int RunCompare(const CompareArgs& args) {
+  const char* cmd = "compare";
+  Result<nlohmann::json> options = args.model.ToJson();
+  if (!options.ok()) return Fail(cmd, options.status());
+  Result<std::unique_ptr<Model>> model =
+      CreateModel(args.model.model, *options);
+  if (!model.ok()) return Fail(cmd, model.status());
+  ComparisonOptions copt;
+  if (!args.methods.empty()) {
+    copt.methods.clear();
+    for (const std::string& name : args.methods) {
+      Result<Method> m = ParseMethod(name);
+      if (!m.ok()) return Fail(cmd, m.status());
+      copt.methods.push_back(*m);
+    }
+  }
+  Result<GaugePolicy> gauge = ParseGaugePolicy(args.gauge);
+  if (!gauge.ok()) return Fail(cmd, gauge.status());
+  copt.calibration.gauge = *gauge;
+  if (args.folds == 1 || args.folds < 0) {
+    return Fail(cmd, InvalidArgument("--folds must be 0 (no held-out "
+                                     "evaluation) or at least 2"));
+  }
+  copt.folds = args.folds;
+  copt.seed = args.seed;
+  if (args.format != "text" && args.format != "json") {
+    return Fail(cmd, InvalidArgument("--format must be text or json"));
+  }
+  Result<LoadedObservations> loaded =
+      LoadObservations(args.input, **model, /*require_reference=*/true);
+  if (!loaded.ok()) return Fail(cmd, loaded.status());
+  const PairObservations& obs = loaded->observations;
+  Result<std::vector<MethodComparison>> rows =
+      CompareMethods(**model, obs, copt);
+  if (!rows.ok()) return Fail(cmd, rows.status());
+  const std::string unit = (*model)->calibrated_unit();
+  std::string content;
+  if (args.format == "json") {
+    nlohmann::json methods = nlohmann::json::object();
+    for (const MethodComparison& r : *rows) {
+      nlohmann::json m;
+      if (!r.ok) {
+        m["error"] = r.message;
+      } else {
+        m["train"] = SummaryJson(r.train);
+        if (copt.folds >= 2) {
+          m["heldout"] = SummaryJson(r.heldout);
+          m["failed_folds"] = r.failed_folds;
+        }
+      }
+      methods[ToString(r.method)] = std::move(m);
+    }
+    nlohmann::json j = {
+        {"input", args.input},
+        {"model",
+         {{"name", (*model)->name()}, {"options", (*model)->options()}}},
+        {"observations", obs.size()},
+        {"devices", obs.devices.size()},
+        {"folds", copt.folds},
+        {"seed", copt.seed},
+        {"unit", unit},
+        {"methods", std::move(methods)}};
+    content = j.dump(2) + "\n";
+  } else {
+    std::ostringstream out;
+    out << args.input << ": " << obs.size() << " observations, "
+        << obs.devices.size() << " devices, model " << (*model)->name() << " ("
+        << unit << ")\n";
+    out << "error of the calibrated distance against the truth; train = "
+           "fitted and evaluated on all data (the paper's protocol)";
+    if (copt.folds >= 2) {
+      out << ", held-out = " << copt.folds
+          << "-fold over transmitter-receiver pairs (seed " << copt.seed << ")";
+    }
+    out << "\n\n";
+    char line[512];
+    std::snprintf(line, sizeof(line), "%-10s %12s %10s %10s", "method",
+                  "avg rel err", "RMSE", "max err");
+    out << line;
+    if (copt.folds >= 2) {
+      std::snprintf(line, sizeof(line), "   | %12s %10s %10s %9s",
+                    "held-out avg", "RMSE", "max err", "coverage");
+      out << line;
+    }
+    out << "\n";
+    for (const MethodComparison& r : *rows) {
+      if (!r.ok) {
+        out << ToString(r.method) << ": failed: " << r.message << "\n";
+        continue;
+      }
+      std::snprintf(line, sizeof(line), "%-10s %12s %10s %10s",
+                    ToString(r.method), Percent(r.train.avg_rel_error).c_str(),
+                    Num(r.train.rmse).c_str(),
+                    Num(r.train.max_abs_error).c_str());
+      out << line;
+      if (copt.folds >= 2) {
+        std::snprintf(line, sizeof(line), "   | %12s %10s %10s %9s",
+                      Percent(r.heldout.avg_rel_error).c_str(),
+                      Num(r.heldout.rmse).c_str(),
+                      Num(r.heldout.max_abs_error).c_str(),
+                      Percent(r.heldout.coverage()).c_str());
+        out << line;
+      }
+      if (r.train.coverage() < 1.0) {
+        out << "   (train coverage " << Percent(r.train.coverage()) << ")";
+      }
+      out << "\n";
+    }
+    out << "\nRMSE and max err in " << unit << ".\n";
+    content = out.str();
+  }
+  if (Status s = WriteFileAtomically(args.output, content); !s.ok()) {
+    return Fail(cmd, s);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void AddCompareCommand(CLI::App& app, Action* run) {
+  auto args = std::make_shared<CompareArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "compare",
+      "the paper's comparison of methods: error on the data fitted and on "
+      "held-out pairs");
+  args->model.Add(cmd);
+  cmd->add_option("--methods", args->methods,
+                  "methods to compare (default: none uniform iterative mean "
+                  "joint)")
+      ->delimiter(',');
+  cmd->add_option("--gauge", args->gauge, "reference or sum-to-zero")
+      ->capture_default_str();
+  cmd->add_option("--folds", args->folds,
+                  "k for k-fold held-out evaluation over pairs (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--seed", args->seed, "seed of the fold assignment")
+      ->capture_default_str();
+  cmd->add_option("input", args->input, "observations CSV with truth")
+      ->required();
+  cmd->add_option("-o,--output", args->output, "output file ('-' = stdout)")
+      ->capture_default_str();
+  cmd->add_option("--format", args->format, "text or json")
+      ->capture_default_str();
+  cmd->callback([args, run] { *run = [args] { return RunCompare(*args); }; });
+}
+
+}  // namespace macrocal::cli

@@ -1,0 +1,164 @@
+// macrocal fit: estimate every device's parameters and write them out.
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "macrocal/atomic_file.h"
+#include "macrocal/calibration.h"
+#include "macrocal/parameter_file.h"
+
+namespace macrocal::cli {
+namespace {
+
+struct FitArgs {
+  ModelFlags model;
+  std::string method = "joint";
+  std::string gauge = "sum-to-zero";
+  std::string reference;
+  std::string reference_receiver;
+  std::string input;
+  std::string output = "-";
+  std::string format = "auto";
+};
+
+std::string TextReport(const Model& model, const PairObservations& obs,
+                       const CalibrationResult& r) {
+  std::ostringstream out;
+  const auto& specs = model.parameters();
+  const FitStatistics& st = r.statistics;
+  out << "method " << ToString(r.method) << ", model " << model.name() << ", "
+      << obs.size() << " observations, " << obs.devices.size() << " devices\n";
+  for (const std::string& stage : r.stages) out << "  stage: " << stage << "\n";
+  out << "gauge " << ToString(r.gauge_policy) << ":";
+  if (r.gauge.empty()) out << " none needed";
+  out << "\n";
+  for (const ComponentGauge& g : r.gauge) {
+    out << "  component " << g.component << " (" << g.num_devices
+        << " devices):";
+    for (const auto& d : g.directions) out << " [" << d << "]";
+    if (!g.pinned.empty()) {
+      out << " fixed by";
+      for (const auto& p : g.pinned) out << " " << p;
+    }
+    out << "\n";
+  }
+  char line[256];
+  std::snprintf(line, sizeof(line),
+                "fit: %lld unknowns, %lld gauge constraints, %lld degrees of "
+                "freedom, RMS residual %.6g %s\n",
+                static_cast<long long>(st.unknowns),
+                static_cast<long long>(st.gauge_constraints),
+                static_cast<long long>(st.degrees_of_freedom), st.rms_residual,
+                model.calibrated_unit().c_str());
+  out << line;
+  if (!st.backend.empty()) out << "solver: " << st.backend << "\n";
+  for (const std::string& note : r.notes) out << "note: " << note << "\n";
+  out << "\ndevice";
+  for (const auto& s : specs) out << "\t" << s.name << " [" << s.unit << "]";
+  out << "\n";
+  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+    out << obs.devices.name(d);
+    for (size_t s = 0; s < specs.size(); ++s) {
+      const int slot = static_cast<int>(s);
+      const ParameterStatus status = r.values.status(d, slot);
+      out << "\t";
+      if (status == ParameterStatus::kUnidentified) {
+        out << "unidentified";
+        continue;
+      }
+      std::snprintf(line, sizeof(line), "%.6g", r.values.value(d, slot));
+      out << line;
+      if (status != ParameterStatus::kEstimated)
+        out << " (" << ToString(status) << ")";
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+int RunFit(const FitArgs& args) {
+  const char* cmd = "fit";
+  Result<nlohmann::json> options = args.model.ToJson();
+  if (!options.ok()) return Fail(cmd, options.status());
+  Result<std::unique_ptr<Model>> model =
+      CreateModel(args.model.model, *options);
+  if (!model.ok()) return Fail(cmd, model.status());
+  Result<Method> method = ParseMethod(args.method);
+  if (!method.ok()) return Fail(cmd, method.status());
+  Result<GaugePolicy> gauge = ParseGaugePolicy(args.gauge);
+  if (!gauge.ok()) return Fail(cmd, gauge.status());
+  std::string format = args.format;
+  if (format == "auto") {
+    const std::string& o = args.output;
+    format = o == "-"                                              ? "text"
+             : (o.size() >= 4 && o.substr(o.size() - 4) == ".csv") ? "csv"
+                                                                   : "json";
+  }
+  if (format != "text" && format != "json" && format != "csv") {
+    return Fail(cmd, InvalidArgument("--format must be text, json or csv"));
+  }
+  Result<LoadedObservations> loaded = LoadObservations(
+      args.input, **model, /*require_reference=*/*method != Method::kNone);
+  if (!loaded.ok()) return Fail(cmd, loaded.status());
+  const PairObservations& obs = loaded->observations;
+  CalibrationOptions copt;
+  copt.method = *method;
+  copt.gauge = *gauge;
+  copt.reference = args.reference;
+  copt.reference_receiver = args.reference_receiver;
+  Result<CalibrationResult> result = Calibrate(**model, obs, copt);
+  if (!result.ok()) return Fail(cmd, result.status());
+  std::string content;
+  if (format == "json") {
+    content = ParametersToJson(**model, obs, *result).dump(2) + "\n";
+  } else if (format == "csv") {
+    content = ParametersToCsv(**model, obs, *result);
+  } else {
+    content = TextReport(**model, obs, *result);
+  }
+  if (Status s = WriteFileAtomically(args.output, content); !s.ok()) {
+    return Fail(cmd, s);
+  }
+  if (args.output != "-") {
+    std::cerr << "macrocal fit: " << ToString(*method) << " on " << obs.size()
+              << " observations, " << obs.devices.size() << " devices; RMS "
+              << "residual " << FormatDouble(result->statistics.rms_residual)
+              << " " << (*model)->calibrated_unit() << " -> " << args.output
+              << "\n";
+    for (const std::string& note : result->notes) {
+      std::cerr << "macrocal fit: note: " << note << "\n";
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+void AddFitCommand(CLI::App& app, Action* run) {
+  auto args = std::make_shared<FitArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "fit", "estimate every device's calibration parameters");
+  args->model.Add(cmd);
+  cmd->add_option("--method", args->method,
+                  "none, uniform, iterative, mean or joint")
+      ->capture_default_str();
+  cmd->add_option("--gauge", args->gauge, "reference or sum-to-zero")
+      ->capture_default_str();
+  cmd->add_option("--reference", args->reference,
+                  "gauge reference device; iterative: reference transmitter");
+  cmd->add_option("--reference-receiver", args->reference_receiver,
+                  "iterative: reference receiver");
+  cmd->add_option("input", args->input, "observations CSV")->required();
+  cmd->add_option("-o,--output", args->output, "output file ('-' = stdout)")
+      ->capture_default_str();
+  cmd->add_option("--format", args->format,
+                  "text, json or csv (auto: text on stdout, else by extension, "
+                  "json by default)")
+      ->capture_default_str();
+  cmd->callback([args, run] { *run = [args] { return RunFit(*args); }; });
+}
+
+}  // namespace macrocal::cli

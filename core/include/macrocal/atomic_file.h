@@ -1,0 +1,49 @@
+// AtomicFileWriter: outputs are written completely or not at all.
+//
+// Content goes to a temporary file in the destination's directory; Commit()
+// flushes, closes and renames it over the destination. If Commit() is never
+// called (an error part-way), the destructor removes the temporary, so no
+// half-written output is ever left behind. The path "-" means standard output
+// (written directly, nothing to roll back).
+#ifndef MACROCAL_ATOMIC_FILE_H_
+#define MACROCAL_ATOMIC_FILE_H_
+
+#include <fstream>
+#include <memory>
+#include <ostream>
+#include <string>
+
+#include "macrocal/status.h"
+
+namespace macrocal {
+
+class AtomicFileWriter {
+ public:
+  // Opens the temporary; check status() before writing.
+  explicit AtomicFileWriter(std::string path);
+  ~AtomicFileWriter();
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+
+  const Status& status() const { return status_; }
+  std::ostream& stream();
+  // Makes the output visible under its final name. kIoError on failure (the
+  // destination is then untouched).
+  Status Commit();
+
+ private:
+  std::string path_;
+  std::string temp_path_;
+  std::ofstream file_;
+  bool to_stdout_ = false;
+  bool temp_exists_ = false;  // temp_path_ is on disk and ours to remove
+  bool committed_ = false;
+  Status status_;
+};
+
+// Writes `content` to `path` atomically.
+Status WriteFileAtomically(const std::string& path, const std::string& content);
+
+}  // namespace macrocal
+
+#endif  // MACROCAL_ATOMIC_FILE_H_

@@ -1,0 +1,97 @@
+// Calibrate: choose every device's parameters from the observations with one
+// of the paper's methods (Whitehouse & Culler 2002, §7), generic over models.
+//
+//   none       every device keeps its uncalibrated default
+//   uniform    one value per parameter for all devices (a single regression)
+//   iterative  a reference device of role 0 calibrates every role-1 device,
+//              then a reference role-1 device calibrates every role-0 device
+//   mean       every role-1 device against all role-0 devices left at defaults
+//   joint      all parameters of all devices at once, sparse least squares
+//
+// Gauge. Joint problems cannot see the model's declared gauge directions
+// (e.g. tx_bias + c, rx_bias − c). Each connected component gets an explicit
+// gauge, reported in the result: `reference` pins the declared directions at
+// one device (default: the device with the most observations) to its current
+// values, the paper's convention; `sum-to-zero` shifts along the directions
+// so that the deviation from the defaults, projected on each direction, sums
+// to zero over the component (transmitters and receivers share the common
+// terms equally). Predictions do not depend on the choice.
+//
+// Identifiability. A parameter no observation touches is reported
+// unidentified and gets no value. A device whose own parameters the data
+// cannot separate (a receiver that hears a single distance: only bias +
+// d·gain is seen) has the later-declared parameter held at its default, with
+// a note saying which combination is determined. Any further rank deficiency
+// is returned as kUnidentifiable naming the parameters concerned.
+#ifndef MACROCAL_CALIBRATION_H_
+#define MACROCAL_CALIBRATION_H_
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "macrocal/model.h"
+#include "macrocal/observations.h"
+#include "macrocal/parameter_values.h"
+#include "macrocal/status.h"
+
+namespace macrocal {
+
+enum class Method { kNone, kUniform, kIterative, kMean, kJoint };
+const char* ToString(Method method);
+Result<Method> ParseMethod(std::string_view name);
+std::vector<Method> AllMethods();
+
+enum class GaugePolicy { kReference, kSumToZero };
+const char* ToString(GaugePolicy policy);
+Result<GaugePolicy> ParseGaugePolicy(std::string_view name);
+
+struct CalibrationOptions {
+  Method method = Method::kJoint;
+  GaugePolicy gauge = GaugePolicy::kSumToZero;
+  // Device id used as the gauge reference and as the iterative method's
+  // role-0 reference (empty: the device with the most observations).
+  std::string reference;
+  // The iterative method's role-1 reference (empty: the most observed
+  // device that the role-0 reference reaches).
+  std::string reference_receiver;
+};
+
+struct ComponentGauge {
+  int32_t component = 0;
+  int32_t num_devices = 0;
+  std::string reference;                // device id; empty for sum-to-zero
+  std::vector<std::string> directions;  // declared directions in force
+  std::vector<std::string> pinned;      // "tx_bias[n0] = 0", reference gauge
+};
+
+struct FitStatistics {
+  int64_t observations = 0;  // rows used by the last stage
+  int64_t unknowns = 0;      // estimated unknowns
+  int64_t gauge_constraints = 0;
+  int64_t degrees_of_freedom = 0;
+  double weighted_rss = 0;  // Σ w r² in target units²
+  double rms_residual = 0;  // sqrt(Σ w r² / Σ w)
+  std::string backend;
+};
+
+struct CalibrationResult {
+  Method method = Method::kJoint;
+  GaugePolicy gauge_policy = GaugePolicy::kSumToZero;
+  ParameterValues values;
+  std::vector<ComponentGauge> gauge;
+  FitStatistics statistics;
+  std::vector<std::string> stages;  // what each stage did
+  std::vector<std::string> notes;   // held / unidentified parameters
+};
+
+Result<CalibrationResult> Calibrate(const Model& model,
+                                    const PairObservations& observations,
+                                    const CalibrationOptions& options);
+
+// The uncalibrated parameter values of the model for these devices.
+ParameterValues DefaultValues(const Model& model, int32_t num_devices);
+
+}  // namespace macrocal
+
+#endif  // MACROCAL_CALIBRATION_H_

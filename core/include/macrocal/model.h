@@ -1,0 +1,113 @@
+// Model: the plugin interface. A model says what parameters each device has,
+// how one observation is predicted from them, which directions of parameter
+// space the data can never see (its declared gauge), and how a raw reading is
+// turned into a calibrated one (the calibration function).
+//
+// Conventions
+// - Every device carries the same parameter vector θ_d (slots 0..P-1). Each
+//   slot belongs to one role: the parameter only enters observations in which
+//   the device plays that role (e.g. tx_* when transmitting).
+// - A model linearises each observation i into
+//       prediction_i = offset_i + Σ_k coefficient_{i,k} · θ[device(i, k),
+//       slot_k]
+//   with the same term layout (endpoint, slot) for every row, and a target
+//   value the prediction should match. Residual = prediction − target. For a
+//   model linear in θ the linearisation is exact and `at` is ignored.
+// - Linearize is called once per batch of observations, never per row, so the
+//   assembly does no per-observation virtual calls.
+// - A declared gauge direction is a per-slot coefficient vector g: adding
+//   c·g to θ_d of every device of a connected component leaves every
+//   prediction unchanged. The core checks the declaration numerically.
+#ifndef MACROCAL_MODEL_H_
+#define MACROCAL_MODEL_H_
+
+#include <string>
+#include <vector>
+
+#include "macrocal/observations.h"
+#include "macrocal/parameter_values.h"
+#include "macrocal/status.h"
+
+namespace macrocal {
+
+struct ParameterSpec {
+  std::string name;          // e.g. "tx_bias"
+  std::string unit;          // e.g. "m", "1" for dimensionless
+  double default_value = 0;  // the value of an uncalibrated device
+  int role = 0;              // 0 or 1: which endpoint of an observation
+  std::string description;
+  // When the data cannot separate a device's parameters (one distance seen),
+  // parameters with this flag are held at their default first; among equals
+  // the later-declared one is held.
+  bool hold_first = false;
+};
+
+struct GaugeDirection {
+  std::string description;           // e.g. "tx_bias + c, rx_bias − c"
+  std::vector<double> coefficients;  // one per slot
+};
+
+// Restrictions a model's options put on the parameters of every device.
+struct ParameterConstraints {
+  std::vector<std::vector<int>> tied_slots;  // groups of slots forced equal
+  std::vector<int> fixed_slots;              // held at their default value
+};
+
+// How a pair observation is laid out in a CSV file.
+struct PairColumns {
+  std::string source = "source";
+  std::string target = "target";
+  std::string value = "value";
+  std::string reference = "reference";  // optional column
+  std::string weight = "weight";        // optional column
+  bool reference_must_be_positive = false;
+};
+
+struct Term {
+  int endpoint;  // 0: source device of the row, 1: target device
+  int slot;
+};
+
+struct DesignRows {
+  std::vector<Term> terms;           // same for every row
+  std::vector<double> coefficients;  // rows × terms, row-major
+  std::vector<double> offset;        // one per row
+  std::vector<double> target;        // one per row (empty if no target)
+  int num_terms() const { return static_cast<int>(terms.size()); }
+};
+
+class Model {
+ public:
+  virtual ~Model() = default;
+
+  virtual std::string name() const = 0;
+  // Human names of the two roles, e.g. {"transmitter", "receiver"}.
+  virtual std::vector<std::string> roles() const = 0;
+  virtual const std::vector<ParameterSpec>& parameters() const = 0;
+  virtual PairColumns columns() const = 0;
+  virtual std::vector<GaugeDirection> declared_gauge() const = 0;
+  virtual ParameterConstraints constraints() const { return {}; }
+  // Options in force, for the output file (e.g. {"tie_tx_rx": true}).
+  virtual nlohmann::json options() const { return nlohmann::json::object(); }
+
+  // Linearises all observations (see the header comment). Fails with a clear
+  // status when the observations lack what the model needs (e.g. no truth).
+  virtual Status Linearize(const PairObservations& observations,
+                           const ParameterValues& at,
+                           DesignRows* rows) const = 0;
+
+  // The calibration function: the calibrated reading of every observation
+  // under `values`; NaN where a parameter it needs is not identified.
+  virtual std::vector<double> Calibrate(
+      const PairObservations& observations,
+      const ParameterValues& values) const = 0;
+  // The unit of a calibrated reading (e.g. "m").
+  virtual std::string calibrated_unit() const = 0;
+
+  int num_parameters() const { return static_cast<int>(parameters().size()); }
+  int SlotIndex(const std::string& parameter_name) const;
+};
+
+}  // namespace macrocal
+
+#endif  // MACROCAL_MODEL_H_

@@ -1,0 +1,55 @@
+// Sparse weighted linear least squares: minimise Σ_i w_i (a_iᵀ x − b_i)².
+//
+// A is given row by row with at most `width` nonzeros a row (column −1 marks
+// an unused slot). The solve scales every column to unit weighted norm, hands
+// Aᵀ to CHOLMOD, which factorises AᵀA (fill-reducing ordering: AMD or METIS,
+// whichever CHOLMOD finds better) without the caller forming it, and applies
+// one step of iterative refinement on the least-squares residual to win back
+// the accuracy the normal equations lose.
+//
+// A must have full column rank: the caller removes gauge freedom and
+// unobserved unknowns first. Columns whose pivot collapses anyway are
+// reported as `dependent` (indices into x) instead of returning garbage.
+#ifndef MACROCAL_SPARSE_LEAST_SQUARES_H_
+#define MACROCAL_SPARSE_LEAST_SQUARES_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "macrocal/status.h"
+
+namespace macrocal {
+
+struct SparseRows {
+  int64_t num_rows = 0;
+  int32_t num_columns = 0;
+  int width = 0;
+  std::vector<int32_t> column;  // num_rows × width, −1 = empty
+  std::vector<double> value;    // num_rows × width
+  std::vector<double> rhs;      // num_rows
+  std::vector<double> weight;   // num_rows, or empty for unit weights
+};
+
+struct LeastSquaresSolution {
+  std::vector<double> x;
+  std::vector<int32_t> dependent;  // columns found linearly dependent
+  double weighted_rss = 0;         // Σ w r² at the solution
+  std::string backend;             // e.g. "CHOLMOD supernodal, METIS"
+};
+
+struct LeastSquaresOptions {
+  // A column whose pivot², relative to its (unit, after scaling) diagonal,
+  // falls below this is reported as dependent.
+  double pivot_tolerance = 1e-11;
+};
+
+Result<LeastSquaresSolution> SolveSparseLeastSquares(
+    const SparseRows& rows, const LeastSquaresOptions& options = {});
+
+// Weighted column norms sqrt(Σ w a²) of A (zero for an unused column).
+std::vector<double> ColumnNorms(const SparseRows& rows);
+
+}  // namespace macrocal
+
+#endif  // MACROCAL_SPARSE_LEAST_SQUARES_H_

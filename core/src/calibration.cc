@@ -1,0 +1,950 @@
+#include "macrocal/calibration.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "macrocal/observation_graph.h"
+#include "macrocal/parameter_mapping.h"
+#include "macrocal/sparse_least_squares.h"
+
+namespace macrocal {
+namespace {
+
+// Relative eigenvalue under which a device's own parameters are taken to be
+// inseparable (the block is scaled to a unit diagonal first).
+constexpr double kLocalRankTolerance = 1e-10;
+// A declared gauge direction must change predictions by less than this
+// (relative to the unit-scaled columns it moves) or the model is wrong.
+constexpr double kGaugeCheckTolerance = 1e-6;
+
+std::string FormatNumber(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.6g", v);
+  return buffer;
+}
+
+enum class RoleTreatment { kFree, kFixed, kShared };
+
+struct Stage {
+  std::string description;
+  std::vector<uint8_t> mask;  // empty: every row
+  RoleTreatment role[2] = {RoleTreatment::kFree, RoleTreatment::kFree};
+  std::vector<int32_t> fixed_devices;
+  // Role-wise methods leave what a stage cannot reach uncalibrated (status
+  // default) instead of unidentified.
+  bool unreached_keep_default = false;
+};
+
+struct StageOutcome {
+  std::vector<ComponentGauge> gauge;
+  FitStatistics statistics;
+};
+
+enum class Removal : uint8_t { kNone, kUnidentified, kHeld, kPinned };
+
+// A direction over unknowns, sparse.
+using SparseVector = std::vector<std::pair<int32_t, double>>;
+
+double Dot(const SparseVector& a, const std::vector<double>& dense) {
+  double s = 0;
+  for (const auto& [u, v] : a) s += v * dense[u];
+  return s;
+}
+
+class StageSolver {
+ public:
+  StageSolver(const Model& model, const PairObservations& observations,
+              const DesignRows& rows, const CalibrationOptions& options,
+              ParameterValues* values, std::vector<std::string>* notes)
+      : model_(model),
+        obs_(observations),
+        rows_(rows),
+        options_(options),
+        values_(*values),
+        notes_(*notes),
+        specs_(model.parameters()),
+        num_slots_(model.num_parameters()),
+        num_devices_(observations.devices.size()),
+        mapping_(num_devices_, num_slots_) {}
+
+  Result<StageOutcome> Solve(const Stage& stage);
+
+ private:
+  void BuildMapping(const Stage& stage);
+  void BuildRows(const Stage& stage);
+  void AnalyseLocalIdentifiability();
+  Status ApplyGauge(std::vector<ComponentGauge>* gauge);
+  std::string UnknownName(int32_t u) const;
+  std::string DeviceOf(int32_t u) const;
+  double CurrentValue(int32_t u) const {
+    const int64_t key = *mapping_.members_begin(u);
+    return values_.value(static_cast<int32_t>(key / num_slots_),
+                         static_cast<int>(key % num_slots_));
+  }
+  double DefaultValue(int32_t u) const {
+    const int64_t key = *mapping_.members_begin(u);
+    return specs_[key % num_slots_].default_value;
+  }
+  void SetValue(int32_t u, double v, ParameterStatus status) {
+    for (const int64_t* k = mapping_.members_begin(u);
+         k != mapping_.members_end(u); ++k) {
+      const int32_t d = static_cast<int32_t>(*k / num_slots_);
+      const int s = static_cast<int>(*k % num_slots_);
+      values_.value(d, s) = v;
+      values_.set_status(d, s, status);
+    }
+  }
+
+  const Model& model_;
+  const PairObservations& obs_;
+  const DesignRows& rows_;
+  const CalibrationOptions& options_;
+  ParameterValues& values_;
+  std::vector<std::string>& notes_;
+  const std::vector<ParameterSpec>& specs_;
+  const int num_slots_;
+  const int32_t num_devices_;
+
+  ParameterMapping mapping_;
+  SparseRows system_;              // over all unknowns of the mapping
+  std::vector<int64_t> row_of_;    // system row -> observation row
+  std::vector<uint8_t> row_used_;  // per observation row
+  std::vector<double> norm_;       // weighted column norms
+  std::vector<Removal> removal_;
+  struct Hold {
+    int32_t unknown;
+    SparseVector null_direction;  // in unit-scaled coordinates
+  };
+  std::vector<Hold> holds_;
+  // Per component: declared directions in x coordinates (after corrections),
+  // for the sum-to-zero shift.
+  std::vector<std::vector<SparseVector>> component_directions_;
+  std::vector<std::vector<int32_t>> component_unknowns_;
+};
+
+std::string StageSolver::DeviceOf(int32_t u) const {
+  const int32_t owner = mapping_.owner(u);
+  return owner >= 0 ? obs_.devices.name(owner) : std::string("all devices");
+}
+
+std::string StageSolver::UnknownName(int32_t u) const {
+  std::vector<int> slots;
+  for (const int64_t* k = mapping_.members_begin(u);
+       k != mapping_.members_end(u); ++k) {
+    const int s = static_cast<int>(*k % num_slots_);
+    if (std::find(slots.begin(), slots.end(), s) == slots.end()) {
+      slots.push_back(s);
+    }
+  }
+  std::string name;
+  for (size_t i = 0; i < slots.size(); ++i) {
+    if (i > 0) name += "=";
+    name += specs_[slots[i]].name;
+  }
+  return name + "[" + DeviceOf(u) + "]";
+}
+
+void StageSolver::BuildMapping(const Stage& stage) {
+  const ParameterConstraints constraints = model_.constraints();
+  for (int32_t d = 0; d < num_devices_; ++d) {
+    for (int s : constraints.fixed_slots) mapping_.Fix(d, s, FixReason::kModel);
+    for (const auto& group : constraints.tied_slots) {
+      for (size_t i = 1; i < group.size(); ++i) {
+        mapping_.Tie(d, group[0], d, group[i]);
+      }
+    }
+    for (int s = 0; s < num_slots_; ++s) {
+      switch (stage.role[specs_[s].role]) {
+        case RoleTreatment::kFree:
+          break;
+        case RoleTreatment::kFixed:
+          mapping_.Fix(d, s, FixReason::kMethod);
+          break;
+        case RoleTreatment::kShared:
+          mapping_.Tie(0, s, d, s);
+          break;
+      }
+    }
+  }
+  for (int32_t d : stage.fixed_devices) {
+    for (int s = 0; s < num_slots_; ++s) mapping_.Fix(d, s, FixReason::kMethod);
+  }
+  mapping_.Finalize();
+}
+
+void StageSolver::BuildRows(const Stage& stage) {
+  const int width = rows_.num_terms();
+  system_ = SparseRows();
+  system_.num_columns = mapping_.num_unknowns();
+  system_.width = width;
+  row_used_.assign(obs_.size(), 0);
+  const bool weighted = !obs_.weight.empty();
+  std::vector<int32_t> cols(width);
+  std::vector<double> vals(width);
+  for (int64_t i = 0; i < obs_.size(); ++i) {
+    if (!stage.mask.empty() && !stage.mask[i]) continue;
+    double rhs = rows_.target[i] - rows_.offset[i];
+    bool usable = true;
+    bool any_free = false;
+    for (int k = 0; k < width; ++k) {
+      const Term& term = rows_.terms[k];
+      const int32_t d = term.endpoint == 0 ? obs_.source[i] : obs_.target[i];
+      const double a = rows_.coefficients[i * width + k];
+      const int32_t u = mapping_.unknown(d, term.slot);
+      cols[k] = u;
+      vals[k] = a;
+      if (u < 0) {
+        if (!values_.usable(d, term.slot)) {
+          usable = false;
+          break;
+        }
+        rhs -= a * values_.value(d, term.slot);
+      } else {
+        any_free = true;
+      }
+    }
+    if (!usable || !any_free) continue;
+    row_used_[i] = 1;
+    row_of_.push_back(i);
+    system_.column.insert(system_.column.end(), cols.begin(), cols.end());
+    system_.value.insert(system_.value.end(), vals.begin(), vals.end());
+    system_.rhs.push_back(rhs);
+    if (weighted) system_.weight.push_back(obs_.weight[i]);
+  }
+  system_.num_rows = static_cast<int64_t>(row_of_.size());
+}
+
+void StageSolver::AnalyseLocalIdentifiability() {
+  const int32_t n = mapping_.num_unknowns();
+  // Group unknowns by owning device (shared unknowns form one extra group).
+  std::vector<int32_t> group_of(n, -1), position(n, -1);
+  std::vector<int32_t> device_group(num_devices_, -1);
+  std::vector<std::vector<int32_t>> members;
+  int32_t shared_group = -1;
+  for (int32_t u = 0; u < n; ++u) {
+    if (removal_[u] != Removal::kNone) continue;
+    const int32_t owner = mapping_.owner(u);
+    int32_t g;
+    if (owner < 0) {
+      if (shared_group < 0) {
+        shared_group = static_cast<int32_t>(members.size());
+        members.emplace_back();
+      }
+      g = shared_group;
+    } else {
+      if (device_group[owner] < 0) {
+        device_group[owner] = static_cast<int32_t>(members.size());
+        members.emplace_back();
+      }
+      g = device_group[owner];
+    }
+    group_of[u] = g;
+    position[u] = static_cast<int32_t>(members[g].size());
+    members[g].push_back(u);
+  }
+  int max_size = 0;
+  for (const auto& m : members) {
+    max_size = std::max(max_size, static_cast<int>(m.size()));
+  }
+  const size_t block = static_cast<size_t>(max_size) * max_size;
+  std::vector<double> gram(members.size() * block, 0.0);
+  const int width = system_.width;
+  for (int64_t r = 0; r < system_.num_rows; ++r) {
+    const double w = system_.weight.empty() ? 1.0 : system_.weight[r];
+    for (int a = 0; a < width; ++a) {
+      const int32_t ua = system_.column[r * width + a];
+      if (ua < 0 || group_of[ua] < 0) continue;
+      const double va = system_.value[r * width + a] / norm_[ua];
+      for (int b = 0; b < width; ++b) {
+        const int32_t ub = system_.column[r * width + b];
+        if (ub < 0 || group_of[ub] != group_of[ua]) continue;
+        const double vb = system_.value[r * width + b] / norm_[ub];
+        gram[group_of[ua] * block + position[ua] * max_size + position[ub]] +=
+            w * va * vb;
+      }
+    }
+  }
+  for (size_t g = 0; g < members.size(); ++g) {
+    const int size = static_cast<int>(members[g].size());
+    if (size < 2) continue;  // a single unknown with information is fine
+    Eigen::MatrixXd m(size, size);
+    for (int a = 0; a < size; ++a) {
+      for (int b = 0; b < size; ++b)
+        m(a, b) = gram[g * block + a * max_size + b];
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(m);
+    const double top = std::max(1.0, eig.eigenvalues().maxCoeff());
+    std::vector<Eigen::VectorXd> nulls;
+    for (int e = 0; e < size; ++e) {
+      if (eig.eigenvalues()(e) < kLocalRankTolerance * top) {
+        nulls.push_back(eig.eigenvectors().col(e));
+      }
+    }
+    std::vector<std::pair<int, Eigen::VectorXd>> chosen;
+    for (Eigen::VectorXd z : nulls) {
+      for (const auto& [p, zp] : chosen) z -= (z(p) / zp(p)) * zp;
+      const double zmax = z.cwiseAbs().maxCoeff();
+      if (zmax < 1e-12) continue;
+      // Hold a parameter the direction moves: one the model marks to hold
+      // first if any, else the latest-declared.
+      int pick = -1;
+      bool pick_first = false;
+      for (int p = 0; p < size; ++p) {
+        if (std::abs(z(p)) <= 0.1 * zmax) continue;
+        const int slot = static_cast<int>(
+            *mapping_.members_begin(members[g][p]) % num_slots_);
+        const bool first = specs_[slot].hold_first;
+        if (pick < 0 || first == pick_first || (first && !pick_first)) {
+          pick = p;
+          pick_first = first;
+        }
+      }
+      chosen.emplace_back(pick, z);
+      const int32_t u = members[g][pick];
+      removal_[u] = Removal::kHeld;
+      Hold hold{u, {}};
+      std::string combination;
+      for (int p = 0; p < size; ++p) {
+        if (std::abs(z(p)) < 1e-9 * zmax) continue;
+        hold.null_direction.emplace_back(members[g][p], z(p));
+        // Change in the unscaled parameter per unit change of the held one.
+        const double ratio =
+            (z(p) / norm_[members[g][p]]) / (z(pick) / norm_[u]);
+        if (p != pick) {
+          combination += " and " + UnknownName(members[g][p]) + " by " +
+                         FormatNumber(ratio);
+        }
+      }
+      holds_.push_back(std::move(hold));
+      notes_.push_back("the data cannot separate " + UnknownName(u) +
+                       " from the other "
+                       "parameters of " +
+                       DeviceOf(u) + ": changing it by 1" + combination +
+                       " leaves every prediction unchanged; " + UnknownName(u) +
+                       " is held at " + FormatNumber(CurrentValue(u)));
+    }
+  }
+}
+
+Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
+  const int32_t n = mapping_.num_unknowns();
+  std::vector<std::pair<int32_t, int32_t>> extra;
+  for (int32_t u = 0; u < n; ++u) {
+    if (mapping_.owner(u) >= 0) continue;
+    const int32_t first =
+        static_cast<int32_t>(*mapping_.members_begin(u) / num_slots_);
+    for (const int64_t* k = mapping_.members_begin(u);
+         k != mapping_.members_end(u); ++k) {
+      const int32_t d = static_cast<int32_t>(*k / num_slots_);
+      if (d != first) extra.emplace_back(first, d);
+    }
+  }
+  std::sort(extra.begin(), extra.end());
+  extra.erase(std::unique(extra.begin(), extra.end()), extra.end());
+  const ObservationGraph graph(obs_, row_used_, extra);
+  const auto components = graph.Components();
+  const std::vector<GaugeDirection> declared = model_.declared_gauge();
+
+  // Holds per device, to correct directions through held parameters.
+  std::vector<std::vector<const Hold*>> holds_of(num_devices_ + 1);
+  for (const Hold& h : holds_) {
+    const int32_t owner = mapping_.owner(h.unknown);
+    holds_of[owner >= 0 ? owner : num_devices_].push_back(&h);
+  }
+
+  std::vector<double> coefficient(n, 0.0);
+  std::vector<uint8_t> seen(n, 0);
+  component_directions_.assign(components.size(), {});
+  component_unknowns_.assign(components.size(), {});
+  std::vector<SparseVector> all_directions;  // scaled, for the numeric check
+  std::vector<int32_t> direction_component;
+
+  for (size_t c = 0; c < components.size(); ++c) {
+    const auto& devices = components[c];
+    std::vector<int32_t> unknowns;
+    for (int32_t d : devices) {
+      for (int s = 0; s < num_slots_; ++s) {
+        const int32_t u = mapping_.unknown(d, s);
+        if (u >= 0 && !seen[u]) {
+          seen[u] = 1;
+          unknowns.push_back(u);
+        }
+      }
+    }
+    bool has_shared = false;
+    for (int32_t u : unknowns) has_shared |= mapping_.owner(u) < 0;
+    std::vector<SparseVector> directions;  // scaled coordinates
+    std::vector<std::string> names;
+    for (const GaugeDirection& g : declared) {
+      bool valid = true;
+      std::vector<int32_t> touched;
+      for (int32_t d : devices) {
+        for (int s = 0; s < num_slots_ && valid; ++s) {
+          const int32_t u = mapping_.unknown(d, s);
+          const double gs = g.coefficients[s];
+          if (u < 0) {
+            valid = gs == 0.0;
+            continue;
+          }
+          if (seen[u] == 1) {
+            seen[u] = 2;
+            coefficient[u] = gs;
+            touched.push_back(u);
+          } else if (coefficient[u] != gs) {
+            valid = false;
+          }
+        }
+        if (!valid) break;
+      }
+      SparseVector v;
+      for (int32_t u : touched) {
+        if (valid && coefficient[u] != 0.0 &&
+            removal_[u] != Removal::kUnidentified) {
+          v.emplace_back(u, coefficient[u] * norm_[u]);
+        }
+        coefficient[u] = 0.0;
+        seen[u] = 1;
+      }
+      if (!valid || v.empty()) continue;
+      // Correct for held parameters: move along their null directions so
+      // the held coordinate stays put.
+      auto value_at = [&v](int32_t u) {
+        for (const auto& [w, x] : v) {
+          if (w == u) return x;
+        }
+        return 0.0;
+      };
+      std::vector<const Hold*> relevant;
+      for (int32_t d : devices) {
+        for (const Hold* h : holds_of[d]) relevant.push_back(h);
+      }
+      if (has_shared) {
+        for (const Hold* h : holds_of[num_devices_]) relevant.push_back(h);
+      }
+      for (const Hold* h : relevant) {
+        const double vp = value_at(h->unknown);
+        if (vp == 0.0) continue;
+        double zp = 0;
+        for (const auto& [u, z] : h->null_direction) {
+          if (u == h->unknown) zp = z;
+        }
+        const double f = vp / zp;
+        for (const auto& [u, z] : h->null_direction) {
+          bool found = false;
+          for (auto& [w, x] : v) {
+            if (w == u) {
+              x -= f * z;
+              found = true;
+            }
+          }
+          if (!found) v.emplace_back(u, -f * z);
+        }
+        for (auto& [w, x] : v) {
+          if (w == h->unknown) x = 0.0;
+        }
+      }
+      // Keep only directions independent of those already taken.
+      for (const SparseVector& prev : directions) {
+        double pv = 0, pp = 0;
+        for (const auto& [u, x] : prev) {
+          pp += x * x;
+          pv += x * value_at(u);
+        }
+        const double f = pv / pp;
+        for (const auto& [u, x] : prev) {
+          bool found = false;
+          for (auto& [w, y] : v) {
+            if (w == u) {
+              y -= f * x;
+              found = true;
+            }
+          }
+          if (!found) v.emplace_back(u, -f * x);
+        }
+      }
+      double norm2 = 0;
+      for (const auto& [u, x] : v) norm2 += x * x;
+      if (norm2 < 1e-18) continue;
+      std::sort(v.begin(), v.end());
+      directions.push_back(v);
+      names.push_back(g.description);
+    }
+    for (int32_t u : unknowns) seen[u] = 0;
+    if (directions.empty()) continue;
+
+    for (const SparseVector& v : directions) {
+      all_directions.push_back(v);
+      direction_component.push_back(static_cast<int32_t>(c));
+    }
+
+    // Reference device: the given one if it is in this component, otherwise
+    // the device with the most observations and no held parameter.
+    int32_t reference = -1;
+    const int32_t wanted =
+        options_.reference.empty() ? -1 : obs_.devices.Find(options_.reference);
+    for (int32_t d : devices) {
+      if (d == wanted) reference = d;
+    }
+    if (reference < 0) {
+      int64_t best = -1;
+      for (int32_t d : devices) {
+        bool clean = true;
+        for (int s = 0; s < num_slots_; ++s) {
+          const int32_t u = mapping_.unknown(d, s);
+          if (u >= 0 && mapping_.owner(u) == d &&
+              removal_[u] != Removal::kNone) {
+            clean = false;
+          }
+        }
+        const int64_t deg = graph.degree(d, 0) + graph.degree(d, 1);
+        if (clean && deg > best) {
+          best = deg;
+          reference = d;
+        }
+      }
+      if (reference < 0) reference = devices.front();
+    }
+
+    ComponentGauge cg;
+    cg.component = static_cast<int32_t>(c);
+    cg.num_devices = static_cast<int32_t>(devices.size());
+    cg.reference = obs_.devices.name(reference);
+    cg.directions = names;
+
+    // Pin one unknown per direction, preferring the reference device's,
+    // eliminating each pinned coordinate from the remaining directions.
+    std::vector<SparseVector> work = directions;
+    for (size_t i = 0; i < work.size(); ++i) {
+      int32_t pick = -1;
+      double best = 0;
+      double total = 0;
+      for (const auto& [u, x] : work[i]) total = std::max(total, std::abs(x));
+      // First choice: the reference device's first-declared parameter that
+      // the direction moves (the paper's convention: B_T = 0, G_T = ½ of
+      // the reference transmitter). Fallback: the largest coefficient.
+      int best_slot = num_slots_;
+      for (const auto& [u, x] : work[i]) {
+        if (removal_[u] != Removal::kNone || std::abs(x) <= 1e-6 * total)
+          continue;
+        for (const int64_t* k = mapping_.members_begin(u);
+             k != mapping_.members_end(u); ++k) {
+          const int slot = static_cast<int>(*k % num_slots_);
+          if (*k / num_slots_ == reference && slot < best_slot) {
+            best_slot = slot;
+            pick = u;
+          }
+        }
+      }
+      for (const auto& [u, x] : work[i]) {
+        if (pick >= 0) break;
+        if (removal_[u] != Removal::kNone) continue;
+        if (std::abs(x) > best && std::abs(x) > 1e-8 * total) {
+          best = std::abs(x);
+        }
+      }
+      if (pick < 0) {
+        for (const auto& [u, x] : work[i]) {
+          if (removal_[u] == Removal::kNone && std::abs(x) == best &&
+              best > 0) {
+            pick = u;
+            break;
+          }
+        }
+      }
+      if (pick < 0) continue;
+      removal_[pick] = Removal::kPinned;
+      cg.pinned.push_back(UnknownName(pick) + " = " +
+                          FormatNumber(CurrentValue(pick)));
+      double xp = 0;
+      for (const auto& [u, x] : work[i]) {
+        if (u == pick) xp = x;
+      }
+      for (size_t j = i + 1; j < work.size(); ++j) {
+        double yp = 0;
+        for (const auto& [u, y] : work[j]) {
+          if (u == pick) yp = y;
+        }
+        if (yp == 0.0) continue;
+        const double f = yp / xp;
+        for (const auto& [u, x] : work[i]) {
+          bool found = false;
+          for (auto& [w, y] : work[j]) {
+            if (w == u) {
+              y -= f * x;
+              found = true;
+            }
+          }
+          if (!found) work[j].emplace_back(u, -f * x);
+        }
+      }
+    }
+    // Directions in x coordinates for the sum-to-zero shift.
+    for (const SparseVector& v : directions) {
+      SparseVector x;
+      for (const auto& [u, y] : v) x.emplace_back(u, y / norm_[u]);
+      component_directions_[c].push_back(std::move(x));
+    }
+    component_unknowns_[c] = unknowns;
+    gauge->push_back(std::move(cg));
+  }
+
+  // Check the declarations: moving along a direction must not change any
+  // prediction. One pass over the rows per direction index.
+  if (!all_directions.empty()) {
+    const int width = system_.width;
+    std::vector<double> dense(n, 0.0);
+    for (size_t i = 0; i < all_directions.size(); ++i) {
+      for (const auto& [u, y] : all_directions[i]) dense[u] = y / norm_[u];
+      double change2 = 0, size2 = 0;
+      for (const auto& [u, y] : all_directions[i]) size2 += y * y;
+      for (int64_t r = 0; r < system_.num_rows; ++r) {
+        double change = 0;
+        for (int k = 0; k < width; ++k) {
+          const int32_t u = system_.column[r * width + k];
+          if (u >= 0) change += system_.value[r * width + k] * dense[u];
+        }
+        const double w = system_.weight.empty() ? 1.0 : system_.weight[r];
+        change2 += w * change * change;
+      }
+      for (const auto& [u, y] : all_directions[i]) dense[u] = 0.0;
+      if (std::sqrt(change2) > kGaugeCheckTolerance * std::sqrt(size2)) {
+        return Status(StatusCode::kNumerical,
+                      "model '" + model_.name() +
+                          "' declares a gauge direction that changes its "
+                          "predictions (relative change " +
+                          FormatNumber(std::sqrt(change2 / size2)) +
+                          "); this is a bug in the model plugin");
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
+  BuildMapping(stage);
+  BuildRows(stage);
+  const int32_t n = mapping_.num_unknowns();
+  norm_ = ColumnNorms(system_);
+  removal_.assign(n, Removal::kNone);
+  for (int32_t u = 0; u < n; ++u) {
+    if (!(norm_[u] > 0)) removal_[u] = Removal::kUnidentified;
+  }
+  AnalyseLocalIdentifiability();
+  StageOutcome outcome;
+  if (Status s = ApplyGauge(&outcome.gauge); !s.ok()) return s;
+
+  // Compact the system to the unknowns that are solved for.
+  std::vector<int32_t> compact(n, -1);
+  std::vector<int32_t> expand;
+  for (int32_t u = 0; u < n; ++u) {
+    if (removal_[u] == Removal::kNone) {
+      compact[u] = static_cast<int32_t>(expand.size());
+      expand.push_back(u);
+    }
+  }
+  SparseRows reduced = system_;
+  reduced.num_columns = static_cast<int32_t>(expand.size());
+  const int width = system_.width;
+  for (int64_t r = 0; r < reduced.num_rows; ++r) {
+    for (int k = 0; k < width; ++k) {
+      int32_t& u = reduced.column[r * width + k];
+      if (u < 0) continue;
+      if (compact[u] < 0) {
+        reduced.rhs[r] -= reduced.value[r * width + k] * CurrentValue(u);
+        u = -1;
+      } else {
+        u = compact[u];
+      }
+    }
+  }
+  Result<LeastSquaresSolution> solved = SolveSparseLeastSquares(reduced);
+  if (!solved.ok()) return solved.status();
+  if (!solved->dependent.empty()) {
+    std::vector<std::string> devices;
+    std::string names;
+    const size_t shown = std::min<size_t>(solved->dependent.size(), 5);
+    for (size_t i = 0; i < shown; ++i) {
+      const int32_t u = expand[solved->dependent[i]];
+      names += (i ? ", " : "") + UnknownName(u);
+      devices.push_back(DeviceOf(u));
+    }
+    if (solved->dependent.size() > shown) {
+      names +=
+          " and " + std::to_string(solved->dependent.size() - shown) + " more";
+    }
+    return Status(
+        StatusCode::kUnidentifiable,
+        "the observations do not determine " + names +
+            " beyond the model's declared gauge: the least-squares system is "
+            "rank-deficient there. Typical causes: a device seen by a single "
+            "partner, a network that splits into groups linked by one pair, "
+            "or tied parameters on a two-coloured (bipartite) network. Add "
+            "observations of these devices or hold their parameters fixed.",
+        devices);
+  }
+  for (size_t j = 0; j < expand.size(); ++j) {
+    SetValue(expand[j], solved->x[j], ParameterStatus::kEstimated);
+  }
+  int64_t pins = 0;
+  int64_t unreached = 0;
+  for (int32_t u = 0; u < n; ++u) {
+    switch (removal_[u]) {
+      case Removal::kNone:
+        break;
+      case Removal::kUnidentified:
+        if (stage.unreached_keep_default) {
+          ++unreached;
+        } else {
+          SetValue(u, CurrentValue(u), ParameterStatus::kUnidentified);
+        }
+        break;
+      case Removal::kHeld:
+        SetValue(u, CurrentValue(u), ParameterStatus::kHeld);
+        break;
+      case Removal::kPinned:
+        SetValue(u, CurrentValue(u), ParameterStatus::kGaugeFixed);
+        ++pins;
+        break;
+    }
+  }
+  if (unreached > 0) {
+    notes_.push_back(stage.description + ": " + std::to_string(unreached) +
+                     " parameter(s) appear in none of this stage's "
+                     "observations and stay uncalibrated (default)");
+  }
+  if (options_.gauge == GaugePolicy::kSumToZero) {
+    for (size_t c = 0; c < component_directions_.size(); ++c) {
+      const auto& dirs = component_directions_[c];
+      if (dirs.empty()) continue;
+      const int k = static_cast<int>(dirs.size());
+      std::vector<double> delta(n, 0.0);
+      for (int32_t u : component_unknowns_[c]) {
+        if (removal_[u] == Removal::kNone || removal_[u] == Removal::kPinned) {
+          delta[u] = CurrentValue(u) - DefaultValue(u);
+        }
+      }
+      Eigen::MatrixXd gram(k, k);
+      Eigen::VectorXd rhs(k);
+      std::vector<double> dense(n, 0.0);
+      for (int a = 0; a < k; ++a) {
+        rhs(a) = Dot(dirs[a], delta);
+        for (const auto& [u, x] : dirs[a]) dense[u] = x;
+        for (int b = 0; b < k; ++b) gram(a, b) = Dot(dirs[b], dense);
+        for (const auto& [u, x] : dirs[a]) dense[u] = 0.0;
+      }
+      const Eigen::VectorXd shift = gram.ldlt().solve(rhs);
+      for (int a = 0; a < k; ++a) {
+        for (const auto& [u, x] : dirs[a]) {
+          if (removal_[u] == Removal::kHeld ||
+              removal_[u] == Removal::kUnidentified) {
+            continue;
+          }
+          SetValue(u, CurrentValue(u) - shift(a) * x,
+                   ParameterStatus::kEstimated);
+        }
+      }
+    }
+    for (ComponentGauge& g : outcome.gauge) {
+      g.reference.clear();
+      g.pinned.clear();
+    }
+    pins = 0;
+  }
+  FitStatistics& st = outcome.statistics;
+  st.observations = system_.num_rows;
+  st.unknowns = static_cast<int64_t>(expand.size());
+  st.gauge_constraints = 0;
+  for (const auto& dirs : component_directions_) {
+    st.gauge_constraints += static_cast<int64_t>(dirs.size());
+  }
+  (void)pins;
+  st.degrees_of_freedom = st.observations - st.unknowns;
+  st.weighted_rss = solved->weighted_rss;
+  double weight_sum = 0;
+  for (int64_t r = 0; r < system_.num_rows; ++r) {
+    weight_sum += system_.weight.empty() ? 1.0 : system_.weight[r];
+  }
+  st.rms_residual =
+      weight_sum > 0 ? std::sqrt(st.weighted_rss / weight_sum) : 0;
+  st.backend = solved->backend;
+  return outcome;
+}
+
+int32_t MostObserved(const PairObservations& obs, int role,
+                     const std::vector<uint8_t>& among) {
+  std::vector<int64_t> count(obs.devices.size(), 0);
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    ++count[role == 0 ? obs.source[i] : obs.target[i]];
+  }
+  int32_t best = -1;
+  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+    if (!among.empty() && !among[d]) continue;
+    if (count[d] > 0 && (best < 0 || count[d] > count[best])) best = d;
+  }
+  return best;
+}
+
+}  // namespace
+
+ParameterValues DefaultValues(const Model& model, int32_t num_devices) {
+  std::vector<double> defaults;
+  for (const auto& spec : model.parameters()) {
+    defaults.push_back(spec.default_value);
+  }
+  ParameterValues values(num_devices, defaults);
+  for (int s : model.constraints().fixed_slots) {
+    for (int32_t d = 0; d < num_devices; ++d) {
+      values.set_status(d, s, ParameterStatus::kFixed);
+    }
+  }
+  return values;
+}
+
+Result<CalibrationResult> Calibrate(const Model& model,
+                                    const PairObservations& observations,
+                                    const CalibrationOptions& options) {
+  CalibrationResult result;
+  result.method = options.method;
+  result.gauge_policy = options.gauge;
+  result.values = DefaultValues(model, observations.devices.size());
+  if (options.method == Method::kNone) {
+    result.stages.push_back("none: every device keeps its default parameters");
+    return result;
+  }
+  for (const std::string* id :
+       {&options.reference, &options.reference_receiver}) {
+    if (!id->empty() && observations.devices.Find(*id) < 0) {
+      return Status(StatusCode::kNotFound, "reference device '" + *id +
+                                               "' is not in the observations");
+    }
+  }
+  DesignRows rows;
+  if (Status s = model.Linearize(observations, result.values, &rows); !s.ok()) {
+    return s;
+  }
+  if (rows.target.empty()) {
+    return InvalidArgument(std::string("method '") + ToString(options.method) +
+                           "' needs known answers (column '" +
+                           model.columns().reference +
+                           "'), which these observations do not have");
+  }
+  if (observations.size() == 0) {
+    return InvalidInput("there are no observations to calibrate from");
+  }
+  const auto& specs = model.parameters();
+  const std::vector<std::string> roles = model.roles();
+  // Role-wise methods cannot treat one role differently from the other when
+  // the model ties slots of both roles together.
+  if (options.method == Method::kIterative || options.method == Method::kMean) {
+    for (const auto& group : model.constraints().tied_slots) {
+      for (int s : group) {
+        if (specs[s].role != specs[group[0]].role) {
+          return InvalidArgument(
+              std::string("method '") + ToString(options.method) +
+              "' calibrates " + roles[1] + "s and " + roles[0] +
+              "s separately; it cannot be used when " + roles[0] + " and " +
+              roles[1] + " parameters are tied into one");
+        }
+      }
+    }
+  }
+
+  std::vector<Stage> stages;
+  switch (options.method) {
+    case Method::kNone:
+      break;
+    case Method::kUniform: {
+      Stage s;
+      s.description = "uniform: one set of parameters shared by all devices";
+      s.role[0] = s.role[1] = RoleTreatment::kShared;
+      stages.push_back(std::move(s));
+      break;
+    }
+    case Method::kJoint: {
+      Stage s;
+      s.description = "joint: all parameters of all devices at once";
+      stages.push_back(std::move(s));
+      break;
+    }
+    case Method::kMean: {
+      Stage s;
+      s.description = "mean: every " + roles[1] + " against all " + roles[0] +
+                      "s at their defaults";
+      s.role[0] = RoleTreatment::kFixed;
+      s.unreached_keep_default = true;
+      stages.push_back(std::move(s));
+      break;
+    }
+    case Method::kIterative: {
+      const int32_t a = options.reference.empty()
+                            ? MostObserved(observations, 0, {})
+                            : observations.devices.Find(options.reference);
+      std::vector<uint8_t> heard(observations.devices.size(), 0);
+      for (int64_t i = 0; i < observations.size(); ++i) {
+        if (observations.source[i] == a) heard[observations.target[i]] = 1;
+      }
+      if (a < 0 || std::count(heard.begin(), heard.end(), 1) == 0) {
+        return Status(StatusCode::kUnidentifiable,
+                      "iterative: the reference " + roles[0] +
+                          (a < 0 ? std::string(" has no observations")
+                                 : " '" + observations.devices.name(a) +
+                                       "' reaches no " + roles[1]));
+      }
+      int32_t b = options.reference_receiver.empty()
+                      ? MostObserved(observations, 1, heard)
+                      : observations.devices.Find(options.reference_receiver);
+      if (!heard[b]) {
+        return Status(StatusCode::kUnidentifiable,
+                      "iterative: the reference " + roles[1] + " '" +
+                          observations.devices.name(b) +
+                          "' never hears the "
+                          "reference " +
+                          roles[0] + " '" + observations.devices.name(a) + "'");
+      }
+      Stage first;
+      first.description = "iterative 1/2: every " + roles[1] +
+                          " against reference " + roles[0] + " " +
+                          observations.devices.name(a);
+      first.role[0] = RoleTreatment::kFixed;
+      first.unreached_keep_default = true;
+      first.mask.assign(observations.size(), 0);
+      for (int64_t i = 0; i < observations.size(); ++i) {
+        first.mask[i] = observations.source[i] == a;
+      }
+      Stage second;
+      second.description = "iterative 2/2: every " + roles[0] +
+                           " against reference " + roles[1] + " " +
+                           observations.devices.name(b);
+      second.role[1] = RoleTreatment::kFixed;
+      second.unreached_keep_default = true;
+      second.fixed_devices = {a};
+      second.mask.assign(observations.size(), 0);
+      for (int64_t i = 0; i < observations.size(); ++i) {
+        second.mask[i] = observations.target[i] == b;
+      }
+      stages.push_back(std::move(first));
+      stages.push_back(std::move(second));
+      break;
+    }
+  }
+
+  for (const Stage& stage : stages) {
+    StageSolver solver(model, observations, rows, options, &result.values,
+                       &result.notes);
+    Result<StageOutcome> outcome = solver.Solve(stage);
+    if (!outcome.ok()) return outcome.status();
+    result.stages.push_back(stage.description);
+    result.gauge = std::move(outcome->gauge);
+    result.statistics = outcome->statistics;
+  }
+  return result;
+}
+
+}  // namespace macrocal

@@ -1,0 +1,89 @@
+#include "macrocal/comparison.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+#include <utility>
+
+namespace macrocal {
+
+std::vector<int> AssignFolds(const PairObservations& obs, int folds,
+                             uint64_t seed) {
+  std::vector<std::pair<int32_t, int32_t>> pairs(obs.size());
+  for (int64_t i = 0; i < obs.size(); ++i)
+    pairs[i] = {obs.source[i], obs.target[i]};
+  std::vector<std::pair<int32_t, int32_t>> unique = pairs;
+  std::sort(unique.begin(), unique.end());
+  unique.erase(std::unique(unique.begin(), unique.end()), unique.end());
+  std::vector<int> order(unique.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::mt19937_64 rng(seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  std::vector<int> fold_of_pair(unique.size());
+  for (size_t k = 0; k < order.size(); ++k) {
+    fold_of_pair[order[k]] = static_cast<int>(k % static_cast<size_t>(folds));
+  }
+  std::vector<int> fold(obs.size());
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    const auto it = std::lower_bound(unique.begin(), unique.end(), pairs[i]);
+    fold[i] = fold_of_pair[it - unique.begin()];
+  }
+  return fold;
+}
+
+Result<std::vector<MethodComparison>> CompareMethods(
+    const Model& model, const PairObservations& obs,
+    const ComparisonOptions& options) {
+  if (!obs.has_reference()) {
+    return InvalidArgument("compare needs known answers: column '" +
+                           model.columns().reference + "' is missing");
+  }
+  std::vector<int> fold;
+  if (options.folds >= 2) fold = AssignFolds(obs, options.folds, options.seed);
+  std::vector<MethodComparison> out;
+  for (Method method : options.methods) {
+    MethodComparison row;
+    row.method = method;
+    CalibrationOptions copt = options.calibration;
+    copt.method = method;
+    Result<CalibrationResult> full = Calibrate(model, obs, copt);
+    if (!full.ok()) {
+      row.ok = false;
+      row.message = full.status().message();
+      out.push_back(std::move(row));
+      continue;
+    }
+    row.train =
+        SummarizeErrors(model.Calibrate(obs, full->values), obs.reference);
+    if (!fold.empty()) {
+      std::vector<double> predicted(obs.size(),
+                                    std::numeric_limits<double>::quiet_NaN());
+      for (int k = 0; k < options.folds; ++k) {
+        std::vector<uint8_t> train(obs.size()), test(obs.size());
+        for (int64_t i = 0; i < obs.size(); ++i) {
+          train[i] = fold[i] != k;
+          test[i] = fold[i] == k;
+        }
+        const PairObservations train_obs = obs.Subset(train);
+        Result<CalibrationResult> fit = Calibrate(model, train_obs, copt);
+        if (!fit.ok()) {
+          ++row.failed_folds;
+          continue;
+        }
+        const PairObservations test_obs = obs.Subset(test);
+        const std::vector<double> p = model.Calibrate(test_obs, fit->values);
+        int64_t j = 0;
+        for (int64_t i = 0; i < obs.size(); ++i) {
+          if (test[i]) predicted[i] = p[j++];
+        }
+      }
+      row.heldout = SummarizeErrors(predicted, obs.reference);
+    }
+    out.push_back(std::move(row));
+  }
+  return out;
+}
+
+}  // namespace macrocal

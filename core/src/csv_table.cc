@@ -1,0 +1,555 @@
+#include "macrocal/csv_table.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <iterator>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <unordered_map>
+#include <utility>
+
+namespace macrocal {
+namespace {
+
+// Rows longer than this cannot be addressed by the 31-bit field lengths.
+constexpr size_t kMaxRowLength = (size_t{1} << 31) - 1;
+
+// Characters that end an unquoted field. '\0' is the sentinel std::string
+// keeps after its last character; an embedded '\0' is checked for separately.
+constexpr std::array<bool, 256> kStopsUnquoted = [] {
+  std::array<bool, 256> table{};
+  table[static_cast<unsigned char>(',')] = true;
+  table[static_cast<unsigned char>('\n')] = true;
+  table[0] = true;
+  return table;
+}();
+
+inline bool IsBlank(char c) { return c == ' ' || c == '\t'; }
+
+// The number of '\n' in [begin, end), 16 bytes at a time where SSE2 exists.
+size_t CountNewlines(const char* begin, const char* end) {
+  size_t count = 0;
+#if defined(__SSE2__)
+  const __m128i newline = _mm_set1_epi8('\n');
+  const __m128i zero = _mm_setzero_si128();
+  while (end - begin >= 16) {
+    // Per-byte counters (a match is -1) for at most 255 blocks, then summed.
+    __m128i counters = zero;
+    for (int blocks = 0; blocks < 255 && end - begin >= 16;
+         ++blocks, begin += 16) {
+      const __m128i bytes =
+          _mm_loadu_si128(reinterpret_cast<const __m128i*>(begin));
+      counters = _mm_sub_epi8(counters, _mm_cmpeq_epi8(bytes, newline));
+    }
+    const __m128i sums = _mm_sad_epu8(counters, zero);
+    count += static_cast<size_t>(_mm_cvtsi128_si32(sums)) +
+             static_cast<size_t>(_mm_extract_epi16(sums, 4));
+  }
+#endif
+  return count + static_cast<size_t>(std::count(begin, end, '\n'));
+}
+
+std::string ErrnoText(int error) { return std::strerror(error); }
+
+// Asks for transparent huge pages on a large buffer that is about to be
+// filled. Where first-touch page faults are expensive (virtual machines) this
+// makes the difference between ~0.05 and ~0.4 us per row; it is only advice.
+void AdviseHugePages([[maybe_unused]] const void* data,
+                     [[maybe_unused]] size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  constexpr uintptr_t kHugePage = uintptr_t{2} << 20;
+  if (bytes < 2 * kHugePage) return;
+  const uintptr_t address = reinterpret_cast<uintptr_t>(data);
+  const uintptr_t first = (address + kHugePage - 1) & ~(kHugePage - 1);
+  const uintptr_t last = (address + bytes) & ~(kHugePage - 1);
+  if (last > first) {
+    ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+  }
+#endif
+}
+
+// Reads the whole file with as few read() calls as possible.
+Status ReadWholeFile(const std::string& path, std::string* text) {
+  int fd;
+  do {
+    fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  } while (fd < 0 && errno == EINTR);
+  if (fd < 0) {
+    const int error = errno;
+    if (error == ENOENT || error == ENOTDIR) {
+      return Status(StatusCode::kNotFound, path + ": no such file");
+    }
+    return Status(StatusCode::kNotFound,
+                  path + ": cannot open (" + ErrnoText(error) + ")");
+  }
+  struct stat info {};
+  if (::fstat(fd, &info) != 0) {
+    const int error = errno;
+    ::close(fd);
+    return Status(StatusCode::kIoError,
+                  path + ": cannot read (" + ErrnoText(error) + ")");
+  }
+  if (S_ISDIR(info.st_mode)) {
+    ::close(fd);
+    return Status(StatusCode::kNotFound, path + ": is a directory, not a file");
+  }
+  // For a regular file one read() fills the buffer and a second one sees the
+  // end; pipes and special files grow the buffer as needed.
+  size_t capacity = S_ISREG(info.st_mode) && info.st_size > 0
+                        ? static_cast<size_t>(info.st_size) + 1
+                        : size_t{1} << 16;
+  text->reserve(capacity);
+  AdviseHugePages(text->data(), text->capacity());
+  text->resize(capacity);
+  size_t used = 0;
+  for (;;) {
+    if (used == text->size()) text->resize(text->size() * 2);
+    const ssize_t got = ::read(fd, text->data() + used, text->size() - used);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      const int error = errno;
+      ::close(fd);
+      text->clear();
+      return Status(StatusCode::kIoError,
+                    path + ": cannot read (" + ErrnoText(error) + ")");
+    }
+    if (got == 0) break;
+    used += static_cast<size_t>(got);
+  }
+  ::close(fd);
+  text->resize(used);
+  return Status::Ok();
+}
+
+std::string Quoted(std::string_view text) {
+  constexpr size_t kMaxShown = 64;
+  if (text.size() <= kMaxShown) return "'" + std::string(text) + "'";
+  return "'" + std::string(text.substr(0, kMaxShown)) + "...'";
+}
+
+}  // namespace
+
+Result<CsvTable> CsvTable::ReadFile(const std::string& path) {
+  std::string text;
+  Status status = ReadWholeFile(path, &text);
+  if (!status.ok()) return status;
+  return Parse(std::move(text), path);
+}
+
+Result<CsvTable> CsvTable::Parse(std::string text, std::string name) {
+  CsvTable table;
+  table.text_ = std::move(text);
+  table.name_ = std::move(name);
+  Status status = table.ParseText();
+  if (!status.ok()) return status;
+  return table;
+}
+
+int64_t CsvTable::LineIndex::operator[](int64_t row) const {
+  // The last run starting at or before `row`.
+  auto it = std::upper_bound(
+      jumps_.begin(), jumps_.end(), row,
+      [](int64_t r, const Jump& jump) { return r < jump.row; });
+  return row + std::prev(it)->offset;
+}
+
+uint64_t CsvTable::RowBegin(int64_t row) const {
+  uint64_t high = 0;
+  if (!row_begin_high_.empty()) {
+    high = static_cast<uint64_t>(
+        std::upper_bound(row_begin_high_.begin(), row_begin_high_.end(), row) -
+        row_begin_high_.begin());
+  }
+  return high << 32 | row_begin_low_[static_cast<size_t>(row)];
+}
+
+void CsvTable::Extent(size_t field, uint32_t* start, uint32_t* length,
+                      bool* escaped) const {
+  if (is_wide_) {
+    *start = wide_[2 * field];
+    *length = wide_[2 * field + 1] & ~kEscapedBit;
+    *escaped = (wide_[2 * field + 1] & kEscapedBit) != 0;
+  } else {
+    *start = narrow_[2 * field];
+    *length = narrow_[2 * field + 1] & 0x7FFFu;
+    *escaped = (narrow_[2 * field + 1] & kNarrowEscapedBit) != 0;
+  }
+}
+
+Status CsvTable::ParseRecord(size_t begin, int64_t line, Record* record) {
+  record->extents.clear();
+  record->escapes.clear();
+  const char* const base = text_.data();
+  const char* const end = base + text_.size();
+  const char* const row = base + begin;
+  const char* s = row;
+  int64_t extra_lines = 0;  // line breaks inside quoted fields
+  uint32_t column = 0;      // 0-based index of the field being parsed
+  auto too_long = [&] {
+    return InvalidInput(name_ + ":" + std::to_string(line) +
+                        ": the line is too long (2 GiB or more)");
+  };
+  for (;;) {
+    while (IsBlank(*s)) ++s;  // stops at the '\0' after the text
+    if (*s == '"') {
+      const char* const content = s + 1;
+      const char* close = content;
+      bool escaped = false;
+      for (;;) {
+        close = static_cast<const char*>(
+            std::memchr(close, '"', static_cast<size_t>(end - close)));
+        if (close == nullptr) {
+          return InvalidInput(name_ + ":" + std::to_string(line + extra_lines) +
+                              ":" + std::to_string(column + 1) +
+                              ": unterminated quoted field (no closing '\"')");
+        }
+        if (close + 1 < end && close[1] == '"') {
+          escaped = true;
+          close += 2;
+          continue;
+        }
+        break;
+      }
+      if (static_cast<size_t>(close - row) > kMaxRowLength) return too_long();
+      extra_lines += std::count(content, close, '\n');
+      uint32_t length = static_cast<uint32_t>(close - content);
+      if (escaped) {
+        const size_t offset = unescaped_.size();
+        for (const char* c = content; c < close; ++c) {
+          unescaped_.push_back(*c);
+          if (*c == '"') ++c;  // the second quote of a ""
+        }
+        record->escapes.push_back(
+            Escape{column, offset, unescaped_.size() - offset});
+        length |= kEscapedBit;
+      }
+      record->extents.push_back(static_cast<uint32_t>(content - row));
+      record->extents.push_back(length);
+      ++column;
+      s = close + 1;
+      while (IsBlank(*s)) ++s;
+      if (s < end && *s == ',') {
+        ++s;
+        continue;
+      }
+      if (s == end) {
+        record->end = record->next = text_.size();
+      } else if (*s == '\n') {
+        record->end = static_cast<size_t>(s - base);
+        record->next = record->end + 1;
+      } else if (*s == '\r' && (s + 1 == end || s[1] == '\n')) {
+        record->end = static_cast<size_t>(s - base);
+        record->next = std::min(record->end + 2, text_.size());
+      } else {
+        return InvalidInput(name_ + ":" + std::to_string(line + extra_lines) +
+                            ":" + std::to_string(column) +
+                            ": unexpected text after the closing quote of a "
+                            "quoted field");
+      }
+      break;
+    }
+    // Unquoted field: up to the next ',' or line break.
+    const char* const field_begin = s;
+    for (;;) {
+      while (!kStopsUnquoted[static_cast<unsigned char>(*s)]) ++s;
+      if (*s == '\0' && s < end) {  // an embedded NUL, not the sentinel
+        ++s;
+        continue;
+      }
+      break;
+    }
+    const char* field_end = s;
+    const bool at_line_end = *s != ',';
+    if (at_line_end && field_end > field_begin && field_end[-1] == '\r') {
+      --field_end;  // the '\r' of "\r\n"
+    }
+    const char* const line_end = field_end;
+    while (field_end > field_begin && IsBlank(field_end[-1])) --field_end;
+    if (static_cast<size_t>(line_end - row) > kMaxRowLength) return too_long();
+    record->extents.push_back(static_cast<uint32_t>(field_begin - row));
+    record->extents.push_back(static_cast<uint32_t>(field_end - field_begin));
+    ++column;
+    if (!at_line_end) {
+      ++s;
+      continue;
+    }
+    record->end = static_cast<size_t>(line_end - base);
+    record->next = s == end ? text_.size() : static_cast<size_t>(s - base) + 1;
+    break;
+  }
+  if (record->end - begin > kMaxRowLength) return too_long();
+  record->lines = 1 + extra_lines;
+  return Status::Ok();
+}
+
+void CsvTable::Widen() {
+  wide_.reserve(std::max(narrow_.capacity(), narrow_.size() * 2));
+  AdviseHugePages(wide_.data(), wide_.capacity() * sizeof(uint32_t));
+  for (size_t i = 0; i < narrow_.size(); i += 2) {
+    wide_.push_back(narrow_[i]);
+    const uint32_t length = narrow_[i + 1];
+    wide_.push_back((length & kNarrowEscapedBit) != 0
+                        ? (length & ~uint32_t{kNarrowEscapedBit}) | kEscapedBit
+                        : length);
+  }
+  narrow_.clear();
+  narrow_.shrink_to_fit();
+  is_wide_ = true;
+}
+
+void CsvTable::AppendRow(size_t begin, int64_t line, const Record& record) {
+  const int64_t row = static_cast<int64_t>(row_line_.size_);
+  const uint64_t first_field =
+      static_cast<uint64_t>(row) * static_cast<uint64_t>(header_.size());
+  if (!is_wide_ && record.end - begin > kMaxNarrowRow) Widen();
+  if (is_wide_) {
+    wide_.insert(wide_.end(), record.extents.begin(), record.extents.end());
+  } else {
+    for (size_t i = 0; i < record.extents.size(); i += 2) {
+      narrow_.push_back(static_cast<uint16_t>(record.extents[i]));
+      const uint32_t length = record.extents[i + 1];
+      narrow_.push_back(static_cast<uint16_t>(
+          (length & kEscapedBit) != 0 ? (length & 0xFFFF) | kNarrowEscapedBit
+                                      : length));
+    }
+  }
+  for (const Escape& escape : record.escapes) {
+    escapes_.push_back(
+        Escape{first_field + escape.field, escape.offset, escape.length});
+  }
+  const uint64_t offset = begin;
+  while (row_begin_high_.size() < (offset >> 32))
+    row_begin_high_.push_back(row);
+  row_begin_low_.push_back(static_cast<uint32_t>(offset));
+  if (row_line_.jumps_.empty() ||
+      row_line_.jumps_.back().offset != line - row) {
+    row_line_.jumps_.push_back(LineIndex::Jump{row, line - row});
+  }
+  ++row_line_.size_;
+}
+
+Status CsvTable::ParseText() {
+  const char* const base = text_.data();
+  const size_t size = text_.size();
+  size_t pos = 0;
+  if (size >= 3 && std::memcmp(base, "\xEF\xBB\xBF", 3) == 0) pos = 3;
+
+  // Skips blank lines from `pos`; returns false at the end of the text.
+  int64_t line = 1;
+  auto skip_blank_lines = [&]() {
+    for (;;) {
+      size_t q = pos;
+      while (IsBlank(base[q])) ++q;  // base[size] is '\0'
+      if (q == size) {
+        pos = size;
+        return false;
+      }
+      if (base[q] == '\n') {
+        pos = q + 1;
+      } else if (base[q] == '\r' && (q + 1 == size || base[q + 1] == '\n')) {
+        pos = std::min(q + 2, size);
+      } else {
+        return true;
+      }
+      ++line;
+    }
+  };
+
+  if (!skip_blank_lines()) {
+    return InvalidInput(name_ + ": the file is empty (expected a header line)");
+  }
+
+  // The header.
+  Record record;
+  Status status = ParseRecord(pos, line, &record);
+  if (!status.ok()) return status;
+  const int64_t header_line = line;
+  raw_header_.assign(base + pos, record.end - pos);
+  const size_t columns = record.extents.size() / 2;
+  if (columns > static_cast<size_t>(std::numeric_limits<int>::max() / 2)) {
+    return InvalidInput(name_ + ":" + std::to_string(header_line) +
+                        ": too many columns");
+  }
+  header_.reserve(columns);
+  for (size_t i = 0, e = 0; i < columns; ++i) {
+    if ((record.extents[2 * i + 1] & kEscapedBit) != 0) {
+      const Escape& escape = record.escapes[e++];
+      header_.emplace_back(unescaped_, escape.offset, escape.length);
+    } else {
+      header_.emplace_back(base + pos + record.extents[2 * i],
+                           record.extents[2 * i + 1]);
+    }
+  }
+  std::unordered_map<std::string_view, int> seen;
+  for (size_t i = 0; i < header_.size(); ++i) {
+    const std::string where =
+        name_ + ":" + std::to_string(header_line) + ":" + std::to_string(i + 1);
+    if (header_[i].empty()) {
+      return InvalidInput(where + ": empty column name in the header");
+    }
+    auto [it, inserted] = seen.emplace(header_[i], static_cast<int>(i));
+    if (!inserted) {
+      return InvalidInput(where + ": duplicate column name '" + header_[i] +
+                          "' in the header (also column " +
+                          std::to_string(it->second + 1) + ")");
+    }
+  }
+  unescaped_.clear();
+  pos = record.next;
+  line += record.lines;
+
+  // Every line break starts at most one row: reserve once, never reallocate.
+  const size_t max_rows = CountNewlines(base + pos, base + size) + 1;
+  narrow_.reserve(2 * max_rows * columns);
+  row_begin_low_.reserve(max_rows);
+  AdviseHugePages(narrow_.data(), narrow_.capacity() * sizeof(uint16_t));
+  AdviseHugePages(row_begin_low_.data(),
+                  row_begin_low_.capacity() * sizeof(uint32_t));
+
+  while (skip_blank_lines()) {
+    status = ParseRecord(pos, line, &record);
+    if (!status.ok()) return status;
+    const size_t found = record.extents.size() / 2;
+    if (found != columns) {
+      return InvalidInput(name_ + ":" + std::to_string(line) + ": expected " +
+                          std::to_string(columns) +
+                          " fields (as in the header), found " +
+                          std::to_string(found));
+    }
+    AppendRow(pos, line, record);
+    pos = record.next;
+    line += record.lines;
+  }
+  // Release what blank lines or multi-line fields left unused, if it matters.
+  if (row_line_.size_ < max_rows / 2) {
+    narrow_.shrink_to_fit();
+    wide_.shrink_to_fit();
+    row_begin_low_.shrink_to_fit();
+  }
+  return Status::Ok();
+}
+
+int CsvTable::ColumnIndex(std::string_view column_name) const {
+  for (size_t i = 0; i < header_.size(); ++i) {
+    if (header_[i] == column_name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+std::string_view CsvTable::Field(int64_t row, int column) const {
+  const size_t field =
+      static_cast<size_t>(row) * header_.size() + static_cast<size_t>(column);
+  uint32_t start;
+  uint32_t length;
+  bool escaped;
+  Extent(field, &start, &length, &escaped);
+  if (escaped) {
+    const auto it = std::lower_bound(
+        escapes_.begin(), escapes_.end(), field,
+        [](const Escape& escape, size_t f) { return escape.field < f; });
+    return std::string_view(unescaped_.data() + it->offset, it->length);
+  }
+  return std::string_view(text_.data() + RowBegin(row) + start, length);
+}
+
+std::string_view CsvTable::RawRow(int64_t row) const {
+  // The row ends after its last field (and that field's closing quote) and
+  // any blanks that follow; a quoted field's text is preceded by its quote.
+  const uint64_t begin = RowBegin(row);
+  uint32_t start;
+  uint32_t length;
+  bool escaped;
+  Extent(static_cast<size_t>(row + 1) * header_.size() - 1, &start, &length,
+         &escaped);
+  const char* const row_text = text_.data() + begin;
+  const char* end = row_text + start + length;
+  if (start > 0 && row_text[start - 1] == '"') ++end;
+  while (IsBlank(*end)) ++end;
+  return std::string_view(row_text, static_cast<size_t>(end - row_text));
+}
+
+std::string CsvTable::Where(int64_t row, int column) const {
+  return name_ + ":" + std::to_string(row_line_[row]) + ":" +
+         std::to_string(column + 1) + " (" +
+         header_[static_cast<size_t>(column)] + ")";
+}
+
+Result<double> ParseFiniteDouble(std::string_view text,
+                                 const std::string& where,
+                                 std::string_view what) {
+  if (text.empty()) {
+    return InvalidInput(where + ": " + std::string(what) + " is empty");
+  }
+  const char* first = text.data();
+  const char* const last = first + text.size();
+  bool sign_ok = true;
+  if (*first == '+') {
+    ++first;
+    // from_chars takes no '+' but a '-' of its own; "+-1" is not a number.
+    sign_ok = first != last && *first != '-';
+  }
+  double value = 0.0;
+  std::from_chars_result result{first, std::errc::invalid_argument};
+  if (sign_ok) {
+    result = std::from_chars(first, last, value, std::chars_format::general);
+  }
+  if (result.ec == std::errc::result_out_of_range && result.ptr == last) {
+    // Well-formed but beyond double range. Underflow is a tiny finite value:
+    // take strtod's nearest double (0 or a subnormal); overflow is refused.
+    const std::string copy(first, last);
+    const double nearest = std::strtod(copy.c_str(), nullptr);
+    if (std::isinf(nearest)) {
+      return InvalidInput(where + ": " + std::string(what) + " " +
+                          Quoted(text) +
+                          " is not finite (too large for a double)");
+    }
+    return nearest;
+  }
+  if (result.ec != std::errc() || result.ptr != last) {
+    return InvalidInput(where + ": " + std::string(what) + " " + Quoted(text) +
+                        " is not a number");
+  }
+  if (!std::isfinite(value)) {
+    return InvalidInput(where + ": " + std::string(what) + " " + Quoted(text) +
+                        " is not finite");
+  }
+  return value;
+}
+
+std::string CsvEscape(std::string_view field) {
+  // Quoted when a reader would otherwise split or alter it: a separator, a
+  // quote or a line break inside, or spaces/tabs at either end (which an
+  // unquoted field loses to trimming).
+  const bool needs_quotes =
+      field.find_first_of(",\"\r\n") != std::string_view::npos ||
+      (!field.empty() && (IsBlank(field.front()) || IsBlank(field.back())));
+  if (!needs_quotes) return std::string(field);
+  std::string out;
+  out.reserve(field.size() + 2);
+  out.push_back('"');
+  for (char c : field) {
+    if (c == '"') out.push_back('"');
+    out.push_back(c);
+  }
+  out.push_back('"');
+  return out;
+}
+
+}  // namespace macrocal

@@ -1,0 +1,62 @@
+#include <string>
+
+#include "macrocal/calibration.h"
+
+namespace macrocal {
+
+const char* ToString(Method method) {
+  switch (method) {
+    case Method::kNone:
+      return "none";
+    case Method::kUniform:
+      return "uniform";
+    case Method::kIterative:
+      return "iterative";
+    case Method::kMean:
+      return "mean";
+    case Method::kJoint:
+      return "joint";
+  }
+  return "unknown";
+}
+
+std::vector<Method> AllMethods() {
+  return {Method::kNone, Method::kUniform, Method::kIterative, Method::kMean,
+          Method::kJoint};
+}
+
+Result<Method> ParseMethod(std::string_view name) {
+  for (Method m : AllMethods()) {
+    if (name == ToString(m)) return m;
+  }
+  if (name == "reference") return Method::kIterative;
+  return InvalidArgument("unknown method '" + std::string(name) +
+                         "' (choose none, uniform, iterative, mean or joint)");
+}
+
+const char* ToString(GaugePolicy policy) {
+  switch (policy) {
+    case GaugePolicy::kReference:
+      return "reference";
+    case GaugePolicy::kSumToZero:
+      return "sum-to-zero";
+  }
+  return "unknown";
+}
+
+Result<GaugePolicy> ParseGaugePolicy(std::string_view name) {
+  if (name == "reference") return GaugePolicy::kReference;
+  if (name == "sum-to-zero") return GaugePolicy::kSumToZero;
+  return InvalidArgument("unknown gauge '" + std::string(name) +
+                         "' (choose reference or sum-to-zero)");
+}
+
+int Model::SlotIndex(const std::string& parameter_name) const {
+  const auto& specs = parameters();
+  for (size_t s = 0; s < specs.size(); ++s) {
+    if (specs[s].name == parameter_name) return static_cast<int>(s);
+  }
+  return -1;
+}
+
+}  // namespace macrocal

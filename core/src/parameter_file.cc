@@ -1,0 +1,236 @@
+#include "macrocal/parameter_file.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <unordered_map>
+
+#include "macrocal/csv_table.h"
+#include "macrocal/observation_graph.h"
+
+namespace macrocal {
+namespace {
+
+constexpr const char* kFormat = "macrocal-parameters";
+constexpr int kVersion = 1;
+
+ParameterStatus StatusFromString(const std::string& s, bool* ok) {
+  *ok = true;
+  for (ParameterStatus st :
+       {ParameterStatus::kDefault, ParameterStatus::kEstimated,
+        ParameterStatus::kFixed, ParameterStatus::kGaugeFixed,
+        ParameterStatus::kHeld, ParameterStatus::kUnidentified}) {
+    if (s == ToString(st)) return st;
+  }
+  *ok = false;
+  return ParameterStatus::kUnidentified;
+}
+
+}  // namespace
+
+nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
+                                const CalibrationResult& result) {
+  using nlohmann::json;
+  const auto& specs = model.parameters();
+  const auto roles = model.roles();
+  json j;
+  j["format"] = kFormat;
+  j["version"] = kVersion;
+  j["model"] = {{"name", model.name()}, {"options", model.options()}};
+  j["method"] = ToString(result.method);
+  json components = json::array();
+  for (const ComponentGauge& g : result.gauge) {
+    json c = {{"component", g.component},
+              {"devices", g.num_devices},
+              {"directions", g.directions}};
+    if (!g.reference.empty()) c["reference"] = g.reference;
+    if (!g.pinned.empty()) c["pinned"] = g.pinned;
+    components.push_back(std::move(c));
+  }
+  j["gauge"] = {{"policy", ToString(result.gauge_policy)},
+                {"components", std::move(components)}};
+  json parameters = json::array();
+  for (const auto& s : specs) {
+    parameters.push_back({{"name", s.name},
+                          {"unit", s.unit},
+                          {"default", s.default_value},
+                          {"role", roles[s.role]},
+                          {"description", s.description}});
+  }
+  j["parameters"] = std::move(parameters);
+  const ObservationGraph graph(obs);
+  json devices = json::array();
+  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+    json p = json::object();
+    for (size_t s = 0; s < specs.size(); ++s) {
+      const int slot = static_cast<int>(s);
+      const ParameterStatus st = result.values.status(d, slot);
+      json v = st == ParameterStatus::kUnidentified
+                   ? json(nullptr)
+                   : json(result.values.value(d, slot));
+      p[specs[s].name] = {{"value", std::move(v)}, {"status", ToString(st)}};
+    }
+    devices.push_back(
+        {{"id", obs.devices.name(d)},
+         {"component", graph.component()[d]},
+         {"observations",
+          {{roles[0], graph.degree(d, 0)}, {roles[1], graph.degree(d, 1)}}},
+         {"parameters", std::move(p)}});
+  }
+  j["devices"] = std::move(devices);
+  const FitStatistics& st = result.statistics;
+  j["fit"] = {{"observations", st.observations},
+              {"unknowns", st.unknowns},
+              {"gauge_constraints", st.gauge_constraints},
+              {"degrees_of_freedom", st.degrees_of_freedom},
+              {"weighted_rss", st.weighted_rss},
+              {"rms_residual", st.rms_residual},
+              {"residual_unit", model.calibrated_unit()},
+              {"backend", st.backend},
+              {"stages", result.stages},
+              {"notes", result.notes}};
+  return j;
+}
+
+std::string ParametersToCsv(const Model& model, const PairObservations& obs,
+                            const CalibrationResult& result) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "device,parameter,value,unit,status\n";
+  const auto& specs = model.parameters();
+  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+    for (size_t s = 0; s < specs.size(); ++s) {
+      const int slot = static_cast<int>(s);
+      const ParameterStatus st = result.values.status(d, slot);
+      out << CsvEscape(obs.devices.name(d)) << ',' << specs[s].name << ',';
+      if (st != ParameterStatus::kUnidentified)
+        out << result.values.value(d, slot);
+      out << ',' << specs[s].unit << ',' << ToString(st) << '\n';
+    }
+  }
+  return out.str();
+}
+
+Result<ParameterFile> ReadParameterFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status(StatusCode::kNotFound, path + ": no such file");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    return InvalidInput(path + ": not valid JSON (" + e.what() + ")");
+  }
+  auto bad = [&path](const std::string& what) {
+    return InvalidInput(path + ": " + what);
+  };
+  if (!j.is_object() || j.value("format", "") != kFormat) {
+    return bad("not a macrocal parameter file (\"format\" is not \"" +
+               std::string(kFormat) + "\")");
+  }
+  if (!j.contains("version") || !j["version"].is_number_integer() ||
+      j["version"].get<int>() != kVersion) {
+    return bad("unsupported version (this program reads version " +
+               std::to_string(kVersion) + ")");
+  }
+  ParameterFile file;
+  if (!j.contains("model") || !j["model"].is_object() ||
+      !j["model"].contains("name") || !j["model"]["name"].is_string()) {
+    return bad("/model/name is missing");
+  }
+  file.model = j["model"]["name"].get<std::string>();
+  file.model_options = j["model"].value("options", nlohmann::json::object());
+  if (!j.contains("parameters") || !j["parameters"].is_array()) {
+    return bad("/parameters is missing");
+  }
+  std::vector<std::string> names;
+  std::vector<double> defaults;
+  for (const auto& p : j["parameters"]) {
+    if (!p.is_object() || !p.contains("name") || !p["name"].is_string() ||
+        !p.contains("default") || !p["default"].is_number()) {
+      return bad("/parameters: every entry needs a name and a default");
+    }
+    names.push_back(p["name"].get<std::string>());
+    defaults.push_back(p["default"].get<double>());
+  }
+  file.parameter_names = names;
+  if (!j.contains("devices") || !j["devices"].is_array()) {
+    return bad("/devices is missing");
+  }
+  const auto& devices = j["devices"];
+  file.values = ParameterValues(static_cast<int32_t>(devices.size()), defaults);
+  for (size_t d = 0; d < devices.size(); ++d) {
+    const std::string at = "/devices/" + std::to_string(d);
+    const auto& dev = devices[d];
+    if (!dev.is_object() || !dev.contains("id") || !dev["id"].is_string() ||
+        !dev.contains("parameters") || !dev["parameters"].is_object()) {
+      return bad(at + ": needs \"id\" and \"parameters\"");
+    }
+    file.devices.push_back(dev["id"].get<std::string>());
+    for (size_t s = 0; s < names.size(); ++s) {
+      const std::string pat = at + "/parameters/" + names[s];
+      if (!dev["parameters"].contains(names[s]))
+        return bad(pat + " is missing");
+      const auto& p = dev["parameters"][names[s]];
+      bool ok = false;
+      const ParameterStatus st =
+          StatusFromString(p.value("status", std::string()), &ok);
+      if (!ok) return bad(pat + "/status is not a known status");
+      const int32_t di = static_cast<int32_t>(d);
+      const int slot = static_cast<int>(s);
+      file.values.set_status(di, slot, st);
+      if (st == ParameterStatus::kUnidentified) continue;
+      if (!p.contains("value") || !p["value"].is_number() ||
+          !std::isfinite(p["value"].get<double>())) {
+        return bad(pat + "/value must be a finite number");
+      }
+      file.values.value(di, slot) = p["value"].get<double>();
+    }
+  }
+  return file;
+}
+
+Status CheckParameterFile(const ParameterFile& file, const Model& model,
+                          const std::string& path) {
+  const auto& specs = model.parameters();
+  if (file.values.num_slots() != static_cast<int>(specs.size())) {
+    return InvalidInput(path + ": the file has " +
+                        std::to_string(file.values.num_slots()) +
+                        " parameters per device; model '" + model.name() +
+                        "' has " + std::to_string(specs.size()));
+  }
+  for (size_t s = 0; s < specs.size(); ++s) {
+    if (file.parameter_names[s] != specs[s].name) {
+      return InvalidInput(path + ": parameter " + std::to_string(s + 1) +
+                          " is '" + file.parameter_names[s] + "'; model '" +
+                          model.name() + "' expects '" + specs[s].name + "'");
+    }
+  }
+  return Status::Ok();
+}
+
+ParameterValues MapParameters(const ParameterFile& file,
+                              const PairObservations& obs,
+                              std::vector<std::string>* missing) {
+  const int slots = file.values.num_slots();
+  std::vector<double> zeros(slots, 0.0);
+  ParameterValues out(obs.devices.size(), zeros);
+  std::unordered_map<std::string, int32_t> index;
+  for (size_t d = 0; d < file.devices.size(); ++d) {
+    index[file.devices[d]] = static_cast<int32_t>(d);
+  }
+  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+    auto it = index.find(obs.devices.name(d));
+    for (int s = 0; s < slots; ++s) {
+      if (it == index.end()) {
+        out.set_status(d, s, ParameterStatus::kUnidentified);
+      } else {
+        out.value(d, s) = file.values.value(it->second, s);
+        out.set_status(d, s, file.values.status(it->second, s));
+      }
+    }
+    if (it == index.end() && missing) missing->push_back(obs.devices.name(d));
+  }
+  return out;
+}
+
+}  // namespace macrocal

@@ -1,0 +1,253 @@
+// The macrocal program end to end: every bad-input case gives a clear error
+// naming file, line and column, exit code 2, and leaves no output behind; the
+// happy path simulate -> fit -> apply -> compare works and its files parse.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int exit_code;
+  std::string out;
+  std::string err;
+};
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("macrocal_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string Path(const std::string& name) const {
+    return (dir_ / name).string();
+  }
+
+  std::string Write(const std::string& name, const std::string& content) const {
+    std::ofstream(Path(name), std::ios::binary) << content;
+    return Path(name);
+  }
+
+  static std::string Read(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+
+  RunResult Run(const std::string& args) const {
+    const std::string out = Path("stdout.txt"), err = Path("stderr.txt");
+    const std::string cmd =
+        std::string(MACROCAL_CLI) + " " + args + " > " + out + " 2> " + err;
+    const int status = std::system(cmd.c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Read(out), Read(err)};
+  }
+
+  // A bad input must exit 2, name the place, and write nothing.
+  void ExpectBadInput(const std::string& content, const std::string& where,
+                      const std::string& what) {
+    const std::string in = Write("in.csv", content);
+    const std::string out = Path("params.json");
+    const RunResult r = Run("fit --model tof " + in + " -o " + out);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(in + where), std::string::npos)
+        << "expected '" << in + where << "' in: " << r.err;
+    EXPECT_NE(r.err.find(what), std::string::npos)
+        << "expected '" << what << "' in: " << r.err;
+    EXPECT_FALSE(fs::exists(out));
+    // Nothing half-written next to it either.
+    for (const auto& e : fs::directory_iterator(dir_)) {
+      EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos)
+          << e.path();
+    }
+  }
+
+  fs::path dir_;
+};
+
+const char* kHeader = "transmitter,receiver,measured,truth\n";
+
+TEST_F(CliTest, MissingColumn) {
+  ExpectBadInput("transmitter,receiver,truth\na,b,1\n", ":1",
+                 "missing column 'measured'");
+}
+TEST_F(CliTest, NonNumericField) {
+  ExpectBadInput(std::string(kHeader) + "a,b,1.5,2\na,c,abc,2\n", ":3:3",
+                 "'abc' is not a number");
+}
+TEST_F(CliTest, EmptyField) {
+  ExpectBadInput(std::string(kHeader) + "a,b,,2\n", ":2:3", "empty");
+}
+TEST_F(CliTest, NanValue) {
+  ExpectBadInput(std::string(kHeader) + "a,b,nan,2\n", ":2:3", "not finite");
+}
+TEST_F(CliTest, InfiniteValue) {
+  ExpectBadInput(std::string(kHeader) + "a,b,1,inf\n", ":2:4", "not finite");
+}
+TEST_F(CliTest, TruthNotPositive) {
+  ExpectBadInput(std::string(kHeader) + "a,b,1,2\nb,a,1,0\n", ":3:4",
+                 "truth must be > 0");
+  ExpectBadInput(std::string(kHeader) + "a,b,1,-2\n", ":2:4",
+                 "truth must be > 0");
+}
+TEST_F(CliTest, DevicePairedWithItself) {
+  ExpectBadInput(std::string(kHeader) + "a,b,1,2\nc,c,1,2\n", ":3:2",
+                 "'c' is paired with itself");
+}
+TEST_F(CliTest, WrongNumberOfFields) {
+  ExpectBadInput(std::string(kHeader) + "a,b,1\n", ":2", "expected 4 fields");
+}
+TEST_F(CliTest, WeightNotPositive) {
+  ExpectBadInput("transmitter,receiver,measured,truth,weight\na,b,1,2,0\n",
+                 ":2:5", "weight must be > 0");
+}
+TEST_F(CliTest, EmptyFile) { ExpectBadInput("", "", "empty"); }
+TEST_F(CliTest, HeaderOnly) { ExpectBadInput(kHeader, "", "no observations"); }
+
+TEST_F(CliTest, FileThatDoesNotExist) {
+  const RunResult r =
+      Run("fit --model tof " + Path("nope.csv") + " -o " + Path("p.json"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(Path("nope.csv")), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(Path("p.json")));
+}
+
+TEST_F(CliTest, FailedRunLeavesAnExistingOutputUntouched) {
+  Write("p.json", "old");
+  Write("in.csv", std::string(kHeader) + "a,b,x,2\n");
+  const RunResult r = Run("fit " + Path("in.csv") + " -o " + Path("p.json"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(Read(Path("p.json")), "old");
+}
+
+TEST_F(CliTest, MethodNeedingTruthOnDataWithoutIt) {
+  Write("in.csv", "transmitter,receiver,measured\na,b,1\nb,a,2\n");
+  const RunResult r = Run("fit --method joint " + Path("in.csv"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("truth"), std::string::npos) << r.err;
+  const RunResult c = Run("compare " + Path("in.csv"));
+  EXPECT_EQ(c.exit_code, 2);
+  EXPECT_NE(c.err.find("truth"), std::string::npos) << c.err;
+}
+
+TEST_F(CliTest, UnknownMethodAndModel) {
+  Write("in.csv", std::string(kHeader) + "a,b,1,2\n");
+  EXPECT_EQ(Run("fit --method magic " + Path("in.csv")).exit_code, 2);
+  EXPECT_EQ(Run("fit --model sonar " + Path("in.csv")).exit_code, 2);
+  EXPECT_EQ(Run("fit").exit_code, 2);
+}
+
+TEST_F(CliTest, SimulateFitApplyCompare) {
+  const std::string obs = Path("obs.csv");
+  ASSERT_EQ(Run("simulate calamari --seed 3 -o " + obs + " --truth-params " +
+                Path("truth.json"))
+                .exit_code,
+            0);
+  const RunResult fit = Run("fit --model tof --unit cm --method joint " + obs +
+                            " -o " + Path("params.json"));
+  ASSERT_EQ(fit.exit_code, 0) << fit.err;
+  const auto params = nlohmann::json::parse(Read(Path("params.json")));
+  EXPECT_EQ(params["format"], "macrocal-parameters");
+  EXPECT_EQ(params["method"], "joint");
+  EXPECT_EQ(params["gauge"]["policy"], "sum-to-zero");
+  EXPECT_EQ(params["devices"].size(), 32u);
+  EXPECT_EQ(params["parameters"][0]["unit"], "cm");
+  EXPECT_TRUE(
+      params["devices"][0]["parameters"]["tx_bias"]["value"].is_number());
+  EXPECT_EQ(params["fit"]["observations"], 992);
+
+  const RunResult csv = Run("fit --unit cm --format csv " + obs);
+  ASSERT_EQ(csv.exit_code, 0);
+  EXPECT_EQ(csv.out.substr(0, csv.out.find('\n')),
+            "device,parameter,value,unit,status");
+
+  ASSERT_EQ(Run("apply --params " + Path("params.json") + " " + obs + " -o " +
+                Path("calibrated.csv"))
+                .exit_code,
+            0);
+  std::istringstream calibrated(Read(Path("calibrated.csv")));
+  std::istringstream original(Read(obs));
+  std::string a, b;
+  std::getline(calibrated, a);
+  std::getline(original, b);
+  EXPECT_EQ(a, b + ",calibrated");
+  int rows = 0;
+  while (std::getline(calibrated, a) && std::getline(original, b)) {
+    ASSERT_EQ(a.substr(0, b.size()), b);
+    EXPECT_GT(a.size(), b.size() + 1);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 992);
+
+  // The true parameters apply too and reproduce the truth up to noise.
+  ASSERT_EQ(Run("apply --params " + Path("truth.json") + " " + obs + " -o " +
+                Path("truth_cal.csv"))
+                .exit_code,
+            0);
+
+  const RunResult cmp =
+      Run("compare --model tof --unit cm --format json " + obs);
+  ASSERT_EQ(cmp.exit_code, 0) << cmp.err;
+  const auto table = nlohmann::json::parse(cmp.out);
+  for (const char* m : {"none", "uniform", "iterative", "mean", "joint"}) {
+    ASSERT_TRUE(table["methods"].contains(m)) << m;
+    EXPECT_TRUE(table["methods"][m]["train"]["avg_rel_error"].is_number());
+    EXPECT_TRUE(table["methods"][m]["heldout"]["rmse"].is_number());
+  }
+  EXPECT_LT(table["methods"]["joint"]["train"]["avg_rel_error"].get<double>(),
+            table["methods"]["none"]["train"]["avg_rel_error"].get<double>());
+}
+
+TEST_F(CliTest, UnconstrainedDeviceIsReportedNotInvented) {
+  // "z" only transmits: its receive parameters get no value.
+  std::string csv = kHeader;
+  // Six devices, all 30 ordered pairs: more rows than the 22 identifiable
+  // parameters (with four devices, 12 rows could not determine 14).
+  const char* ids[] = {"a", "b", "c", "d", "e", "f"};
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) {
+      if (i == j) continue;
+      // Irregular numbers: readings that are exactly additive in (i, j)
+      // would make the gains genuinely inseparable.
+      const int k = 6 * i + j;
+      csv += std::string(ids[i]) + "," + ids[j] + "," +
+             std::to_string(150 + (k * 37) % 23 + 4 * i) + "," +
+             std::to_string(100 + (k * 53) % 17 + 2 * j) + "\n";
+    }
+  }
+  csv += "z,a,130,90\nz,b,160,110\nz,c,120,70\n";
+  Write("in.csv", csv);
+  const RunResult r = Run("fit " + Path("in.csv") + " -o " + Path("p.json"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto p = nlohmann::json::parse(Read(Path("p.json")));
+  const auto& z = p["devices"][6];
+  ASSERT_EQ(z["id"], "z");
+  EXPECT_TRUE(z["parameters"]["rx_bias"]["value"].is_null());
+  EXPECT_EQ(z["parameters"]["rx_bias"]["status"], "unidentified");
+  EXPECT_TRUE(z["parameters"]["tx_bias"]["value"].is_number());
+}
+
+TEST_F(CliTest, ApplyRejectsABadParameterFile) {
+  Write("in.csv", std::string(kHeader) + "a,b,1,2\n");
+  Write("p.json", "{\"format\": \"something-else\"}");
+  const RunResult r = Run("apply --params " + Path("p.json") + " " +
+                          Path("in.csv") + " -o " + Path("out.csv"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(Path("p.json")), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(Path("out.csv")));
+}
+
+}  // namespace
