@@ -43,6 +43,7 @@ target_link_libraries(SuiteSparse::CHOLMOD INTERFACE ${CHOLMOD_LIBRARY} ${SUITES
 add_subdirectory(core)
 add_subdirectory(plugins)
 add_subdirectory(apps)
+add_subdirectory(examples)
 
 if(MACROCAL_BUILD_TESTS)
   enable_testing()

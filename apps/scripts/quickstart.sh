@@ -8,4 +8,4 @@ mkdir -p "$root/build"
 "$root/apps/scripts/build.sh" "$root/build/release" -DMACROCAL_BUILD_TESTS=OFF -DMACROCAL_BUILD_BENCHMARKS=OFF
 echo
 exec "$root/build/release/apps/macrocal" compare --model tof --unit cm \
-  "$root/examples/calamari/calamari-seed1.csv"
+  "$root/examples/calamari/calamari-seed5.csv"

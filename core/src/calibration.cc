@@ -52,6 +52,51 @@ enum class Removal : uint8_t { kNone, kUnidentified, kHeld, kPinned };
 // A direction over unknowns, sparse.
 using SparseVector = std::vector<std::pair<int32_t, double>>;
 
+// A sparse vector being edited, with O(1) lookup through a position table
+// shared by the caller (size: number of unknowns, −1 everywhere when idle).
+class IndexedVector {
+ public:
+  IndexedVector(SparseVector entries, std::vector<int32_t>* position)
+      : entries_(std::move(entries)), position_(*position) {
+    for (size_t i = 0; i < entries_.size(); ++i) {
+      position_[entries_[i].first] = static_cast<int32_t>(i);
+    }
+  }
+  ~IndexedVector() {
+    for (const auto& [u, x] : entries_) position_[u] = -1;
+  }
+  IndexedVector(const IndexedVector&) = delete;
+  IndexedVector& operator=(const IndexedVector&) = delete;
+  double Get(int32_t u) const {
+    const int32_t p = position_[u];
+    return p < 0 ? 0.0 : entries_[p].second;
+  }
+  void Add(int32_t u, double x) {
+    int32_t& p = position_[u];
+    if (p < 0) {
+      p = static_cast<int32_t>(entries_.size());
+      entries_.emplace_back(u, x);
+    } else {
+      entries_[p].second += x;
+    }
+  }
+  void Set(int32_t u, double x) { Add(u, x - Get(u)); }
+  // v += f·w
+  void AddScaled(double f, const SparseVector& w) {
+    for (const auto& [u, x] : w) Add(u, f * x);
+  }
+  double Dot(const SparseVector& w) const {
+    double s = 0;
+    for (const auto& [u, x] : w) s += x * Get(u);
+    return s;
+  }
+  const SparseVector& entries() const { return entries_; }
+
+ private:
+  SparseVector entries_;
+  std::vector<int32_t>& position_;
+};
+
 double Dot(const SparseVector& a, const std::vector<double>& dense) {
   double s = 0;
   for (const auto& [u, v] : a) s += v * dense[u];
@@ -361,6 +406,7 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
 
   std::vector<double> coefficient(n, 0.0);
   std::vector<uint8_t> seen(n, 0);
+  std::vector<int32_t> position(n, -1);
   component_directions_.assign(components.size(), {});
   component_unknowns_.assign(components.size(), {});
   std::vector<SparseVector> all_directions;  // scaled, for the numeric check
@@ -415,12 +461,7 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
       if (!valid || v.empty()) continue;
       // Correct for held parameters: move along their null directions so
       // the held coordinate stays put.
-      auto value_at = [&v](int32_t u) {
-        for (const auto& [w, x] : v) {
-          if (w == u) return x;
-        }
-        return 0.0;
-      };
+      IndexedVector iv(std::move(v), &position);
       std::vector<const Hold*> relevant;
       for (int32_t d : devices) {
         for (const Hold* h : holds_of[d]) relevant.push_back(h);
@@ -429,46 +470,22 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         for (const Hold* h : holds_of[num_devices_]) relevant.push_back(h);
       }
       for (const Hold* h : relevant) {
-        const double vp = value_at(h->unknown);
+        const double vp = iv.Get(h->unknown);
         if (vp == 0.0) continue;
         double zp = 0;
         for (const auto& [u, z] : h->null_direction) {
           if (u == h->unknown) zp = z;
         }
-        const double f = vp / zp;
-        for (const auto& [u, z] : h->null_direction) {
-          bool found = false;
-          for (auto& [w, x] : v) {
-            if (w == u) {
-              x -= f * z;
-              found = true;
-            }
-          }
-          if (!found) v.emplace_back(u, -f * z);
-        }
-        for (auto& [w, x] : v) {
-          if (w == h->unknown) x = 0.0;
-        }
+        iv.AddScaled(-vp / zp, h->null_direction);
+        iv.Set(h->unknown, 0.0);
       }
       // Keep only directions independent of those already taken.
       for (const SparseVector& prev : directions) {
-        double pv = 0, pp = 0;
-        for (const auto& [u, x] : prev) {
-          pp += x * x;
-          pv += x * value_at(u);
-        }
-        const double f = pv / pp;
-        for (const auto& [u, x] : prev) {
-          bool found = false;
-          for (auto& [w, y] : v) {
-            if (w == u) {
-              y -= f * x;
-              found = true;
-            }
-          }
-          if (!found) v.emplace_back(u, -f * x);
-        }
+        double pp = 0;
+        for (const auto& [u, x] : prev) pp += x * x;
+        iv.AddScaled(-iv.Dot(prev) / pp, prev);
       }
+      v = iv.entries();
       double norm2 = 0;
       for (const auto& [u, x] : v) norm2 += x * x;
       if (norm2 < 1e-18) continue;
@@ -567,22 +584,10 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         if (u == pick) xp = x;
       }
       for (size_t j = i + 1; j < work.size(); ++j) {
-        double yp = 0;
-        for (const auto& [u, y] : work[j]) {
-          if (u == pick) yp = y;
-        }
-        if (yp == 0.0) continue;
-        const double f = yp / xp;
-        for (const auto& [u, x] : work[i]) {
-          bool found = false;
-          for (auto& [w, y] : work[j]) {
-            if (w == u) {
-              y -= f * x;
-              found = true;
-            }
-          }
-          if (!found) work[j].emplace_back(u, -f * x);
-        }
+        IndexedVector wj(std::move(work[j]), &position);
+        const double yp = wj.Get(pick);
+        if (yp != 0.0) wj.AddScaled(-yp / xp, work[i]);
+        work[j] = wj.entries();
       }
     }
     // Directions in x coordinates for the sum-to-zero shift.
@@ -773,7 +778,12 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   }
   st.rms_residual =
       weight_sum > 0 ? std::sqrt(st.weighted_rss / weight_sum) : 0;
-  st.backend = solved->backend;
+  char timing[160];
+  std::snprintf(timing, sizeof(timing),
+                "; analyse %.3g s, factor %.3g s (%.3g nonzeros), solve %.3g s",
+                solved->analyse_seconds, solved->factor_seconds,
+                solved->factor_nonzeros, solved->solve_seconds);
+  st.backend = solved->backend + timing;
   return outcome;
 }
 

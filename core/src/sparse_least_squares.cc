@@ -3,6 +3,7 @@
 #include <cholmod.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <utility>
@@ -181,7 +182,13 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   std::unique_ptr<cholmod_sparse, decltype(free_sparse)> mt_owner(mt,
                                                                   free_sparse);
 
+  using Clock = std::chrono::steady_clock;
+  auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  Clock::time_point t0 = Clock::now();
   cholmod_factor* factor = cholmod_l_analyze(mt, cc);
+  solution.analyse_seconds = seconds_since(t0);
   if (factor == nullptr) {
     return Status(StatusCode::kNumerical, "CHOLMOD analysis failed (status " +
                                               std::to_string(cc->status) +
@@ -190,7 +197,10 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   auto free_factor = [cc](cholmod_factor* f) { cholmod_l_free_factor(&f, cc); };
   std::unique_ptr<cholmod_factor, decltype(free_factor)> factor_owner(
       factor, free_factor);
+  t0 = Clock::now();
   cholmod_l_factorize(mt, factor, cc);
+  solution.factor_seconds = seconds_since(t0);
+  solution.factor_nonzeros = cc->lnz;
   if (cc->status == CHOLMOD_NOT_POSDEF) {
     const Index* perm = static_cast<const Index*>(factor->Perm);
     solution.dependent.push_back(
@@ -216,6 +226,7 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   if (!solution.dependent.empty()) return solution;
 
   // Normal equations on the scaled system, then one refinement step.
+  t0 = Clock::now();
   cholmod_dense* rhs = cholmod_l_zeros(n, 1, CHOLMOD_REAL, cc);
   auto free_dense = [cc](cholmod_dense* d) { cholmod_l_free_dense(&d, cc); };
   std::unique_ptr<cholmod_dense, decltype(free_dense)> rhs_owner(rhs,
@@ -252,6 +263,7 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
     rss += r * r;
   }
   solution.weighted_rss = rss;
+  solution.solve_seconds = seconds_since(t0);
   for (Index j = 0; j < n; ++j) solution.x[j] = y[j] * scale[j];
   return solution;
 }

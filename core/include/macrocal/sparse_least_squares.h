@@ -36,6 +36,10 @@ struct LeastSquaresSolution {
   std::vector<int32_t> dependent;  // columns found linearly dependent
   double weighted_rss = 0;         // Σ w r² at the solution
   std::string backend;             // e.g. "CHOLMOD supernodal, METIS"
+  double analyse_seconds = 0;      // fill-reducing ordering, symbolic
+  double factor_seconds = 0;       // numeric factorisation of AᵀA
+  double solve_seconds = 0;        // triangular solves and refinement
+  double factor_nonzeros = 0;      // entries of the Cholesky factor
 };
 
 struct LeastSquaresOptions {

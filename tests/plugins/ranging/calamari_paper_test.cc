@@ -1,6 +1,8 @@
 // The paper's ordering on the simulated 32-node testbed (Whitehouse & Culler
 // 2002, §7): averaged over seeds, the average relative error on the data
-// fitted decreases none > uniform > iterative > mean > joint.
+// fitted decreases none > uniform > iterative > mean > joint. Forty seeds:
+// the iterative method depends on its single reference pair and varies a lot
+// from one testbed to the next (as the paper notes, some estimates get worse).
 #include <gtest/gtest.h>
 
 #include <map>
@@ -15,7 +17,7 @@ namespace {
 TEST(CalamariTestbed, PaperOrderingOfMethodsAveragedOverSeeds) {
   TofModel model({"cm"});
   std::map<Method, double> mean_error;
-  constexpr int kSeeds = 10;
+  constexpr int kSeeds = 40;
   for (uint64_t seed = 1; seed <= kSeeds; ++seed) {
     SimulationOptions so;
     so.seed = seed;
