@@ -68,7 +68,9 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
       json v = st == ParameterStatus::kUnidentified
                    ? json(nullptr)
                    : json(result.values.value(d, slot));
-      p[specs[s].name] = {{"value", std::move(v)}, {"status", ToString(st)}};
+      p[specs[s].name] = {{"value", std::move(v)},
+                          {"unit", specs[s].unit},
+                          {"status", ToString(st)}};
     }
     devices.push_back(
         {{"id", obs.devices.name(d)},

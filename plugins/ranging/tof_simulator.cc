@@ -205,8 +205,8 @@ nlohmann::json TrueParametersJson(const Simulation& sim) {
   using nlohmann::json;
   json devices = json::array();
   for (const SimulatedDevice& d : sim.devices) {
-    auto p = [](double v) {
-      return json{{"value", v}, {"status", "estimated"}};
+    auto p = [](double v, const char* unit) {
+      return json{{"value", v}, {"unit", unit}, {"status", "estimated"}};
     };
     devices.push_back({{"id", d.id},
                        {"x_cm", d.x_cm},
@@ -214,10 +214,10 @@ nlohmann::json TrueParametersJson(const Simulation& sim) {
                        {"tx_frequency_khz", d.tx_frequency_khz},
                        {"rx_frequency_khz", d.rx_frequency_khz},
                        {"parameters",
-                        {{"tx_bias", p(d.tx_bias)},
-                         {"rx_bias", p(d.rx_bias)},
-                         {"tx_gain", p(d.tx_gain)},
-                         {"rx_gain", p(d.rx_gain)}}}});
+                        {{"tx_bias", p(d.tx_bias, "cm")},
+                         {"rx_bias", p(d.rx_bias, "cm")},
+                         {"tx_gain", p(d.tx_gain, "1")},
+                         {"rx_gain", p(d.rx_gain, "1")}}}});
   }
   return {
       {"format", "macrocal-parameters"},
