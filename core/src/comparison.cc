@@ -11,6 +11,7 @@ namespace macrocal {
 
 std::vector<int> AssignFolds(const PairObservations& obs, int folds,
                              uint64_t seed) {
+  if (folds < 1) return std::vector<int>(obs.size(), 0);
   std::vector<std::pair<int32_t, int32_t>> pairs(obs.size());
   for (int64_t i = 0; i < obs.size(); ++i)
     pairs[i] = {obs.source[i], obs.target[i]};

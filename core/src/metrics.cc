@@ -25,10 +25,14 @@ ErrorSummary SummarizeErrors(const std::vector<double>& calibrated,
     const double n = static_cast<double>(s.evaluated);
     s.avg_rel_error = rel / n;
     s.rmse = std::sqrt(sq / n);
-    auto mid =
-        abs_errors.begin() + static_cast<std::ptrdiff_t>(abs_errors.size() / 2);
+    const size_t half = abs_errors.size() / 2;
+    auto mid = abs_errors.begin() + static_cast<std::ptrdiff_t>(half);
     std::nth_element(abs_errors.begin(), mid, abs_errors.end());
     s.median_abs_error = *mid;
+    if (abs_errors.size() % 2 == 0) {  // mean of the two middle values
+      s.median_abs_error = 0.5 * (s.median_abs_error +
+                                  *std::max_element(abs_errors.begin(), mid));
+    }
   }
   return s;
 }

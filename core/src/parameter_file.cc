@@ -113,7 +113,23 @@ std::string ParametersToCsv(const Model& model, const PairObservations& obs,
   return out.str();
 }
 
+namespace {
+Result<ParameterFile> ParseParameterFile(const std::string& path);
+}  // namespace
+
 Result<ParameterFile> ReadParameterFile(const std::string& path) {
+  // Any type mismatch nlohmann reports (a string where a number belongs, ...)
+  // is bad input, not a crash.
+  try {
+    return ParseParameterFile(path);
+  } catch (const nlohmann::json::exception& e) {
+    return InvalidInput(path + ": not a valid macrocal parameter file (" +
+                        e.what() + ")");
+  }
+}
+
+namespace {
+Result<ParameterFile> ParseParameterFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status(StatusCode::kNotFound, path + ": no such file");
   nlohmann::json j;
@@ -125,12 +141,14 @@ Result<ParameterFile> ReadParameterFile(const std::string& path) {
   auto bad = [&path](const std::string& what) {
     return InvalidInput(path + ": " + what);
   };
-  if (!j.is_object() || j.value("format", "") != kFormat) {
+  if (!j.is_object() || !j.contains("format") || !j["format"].is_string() ||
+      j["format"].get<std::string>() != kFormat) {
     return bad("not a macrocal parameter file (\"format\" is not \"" +
                std::string(kFormat) + "\")");
   }
-  if (!j.contains("version") || !j["version"].is_number_integer() ||
-      j["version"].get<int>() != kVersion) {
+  if (!j.contains("format") || !j["format"].is_string() ||
+      !j.contains("version") || !j["version"].is_number_integer() ||
+      j["version"].get<int64_t>() != kVersion) {
     return bad("unsupported version (this program reads version " +
                std::to_string(kVersion) + ")");
   }
@@ -173,6 +191,9 @@ Result<ParameterFile> ReadParameterFile(const std::string& path) {
       if (!dev["parameters"].contains(names[s]))
         return bad(pat + " is missing");
       const auto& p = dev["parameters"][names[s]];
+      if (!p.is_object() || !p.contains("status") || !p["status"].is_string()) {
+        return bad(pat + " must be an object with a \"status\" string");
+      }
       bool ok = false;
       const ParameterStatus st =
           StatusFromString(p.value("status", std::string()), &ok);
@@ -190,6 +211,8 @@ Result<ParameterFile> ReadParameterFile(const std::string& path) {
   }
   return file;
 }
+
+}  // namespace
 
 Status CheckParameterFile(const ParameterFile& file, const Model& model,
                           const std::string& path) {

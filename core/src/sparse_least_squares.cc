@@ -151,7 +151,7 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
     Index* ri = static_cast<Index*>(mt->i);
     double* x = static_cast<double*>(mt->x);
     Index at = 0;
-    std::pair<Index, double> entry[16];
+    std::vector<std::pair<Index, double>> entry(static_cast<size_t>(width));
     for (Index i = 0; i < m; ++i) {
       p[i] = at;
       const double sw = rows.weight.empty() ? 1.0 : std::sqrt(rows.weight[i]);
@@ -169,7 +169,7 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
         }
         if (!merged) entry[count++] = {c, v};
       }
-      std::sort(entry, entry + count);
+      std::sort(entry.begin(), entry.begin() + count);
       for (int e = 0; e < count; ++e) {
         ri[at] = entry[e].first;
         x[at] = entry[e].second;

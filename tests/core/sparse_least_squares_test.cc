@@ -373,10 +373,6 @@ TEST(SparseLeastSquares, ColumnNormsAreWeightedAndSumRepeatedSquares) {
 }
 
 TEST(SparseLeastSquares, WideRowsMatchDense) {
-  GTEST_SKIP() << "BUG: SolveSparseLeastSquares merges each row into a fixed "
-                  "std::pair<Index,double> entry[16] buffer, so a row with "
-                  "more than 16 distinct columns (width > 16, which the "
-                  "header allows) overflows the stack array";
   // 40 columns, rows of 20 distinct columns each.
   SparseRows rows;
   rows.num_columns = 40;
