@@ -30,7 +30,8 @@ int RunApply(const ApplyArgs& args) {
     return Fail(cmd, s);
   }
   Result<LoadedObservations> loaded =
-      LoadObservations(args.input, **model, /*require_reference=*/false);
+      LoadObservations(args.input, **model, /*require_reference=*/false,
+                       /*ignore_reference=*/true);
   if (!loaded.ok()) return Fail(cmd, loaded.status());
   const CsvTable& table = loaded->table;
   if (table.ColumnIndex(args.column) >= 0) {
@@ -79,7 +80,8 @@ int RunApply(const ApplyArgs& args) {
     std::cerr << "macrocal apply: warning: " << empty << " of "
               << table.num_rows()
               << " rows have no calibrated value (a parameter they need is "
-                 "unidentified)\n";
+                 "unidentified, or their device is not in the parameter "
+                 "file)\n";
   }
   return 0;
 }

@@ -40,7 +40,9 @@ void ModelFlags::Add(CLI::App* app) {
                 "antenna delays)");
   app->add_flag("--fixed-gain", fixed_gain,
                 "hold every gain at 1/2: bias-only calibration (tof)");
-  app->add_option("--option", options, "extra model option key=value");
+  app->add_option("--option", options, "extra model option key=value")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 }
 
 Result<nlohmann::json> ModelFlags::ToJson() const {
@@ -80,13 +82,18 @@ Result<std::unique_ptr<Model>> CreateModel(const std::string& name,
 
 Result<LoadedObservations> LoadObservations(const std::string& path,
                                             const Model& model,
-                                            bool require_reference) {
+                                            bool require_reference,
+                                            bool ignore_reference) {
   Result<CsvTable> table = CsvTable::ReadFile(path);
   if (!table.ok()) return table.status();
   PairReadOptions options;
   options.require_reference = require_reference;
-  Result<PairObservations> obs =
-      ReadPairObservations(*table, model.columns(), options);
+  PairColumns columns = model.columns();
+  if (ignore_reference) {
+    columns.reference.clear();
+    columns.weight.clear();
+  }
+  Result<PairObservations> obs = ReadPairObservations(*table, columns, options);
   if (!obs.ok()) return obs.status();
   return LoadedObservations{std::move(table).value(), std::move(obs).value()};
 }

@@ -39,9 +39,12 @@ struct LoadedObservations {
   CsvTable table;
   PairObservations observations;
 };
+// require_reference: the known-answer column must be there. ignore_reference:
+// do not read it (nor weights) at all, as `apply` needs neither.
 Result<LoadedObservations> LoadObservations(const std::string& path,
                                             const Model& model,
-                                            bool require_reference);
+                                            bool require_reference,
+                                            bool ignore_reference = false);
 
 // Shortest text that reads back as the same double.
 std::string FormatDouble(double v);

@@ -21,6 +21,9 @@ struct CompareArgs {
   std::string input;
   std::string output = "-";
   std::string format = "text";
+  std::string reference;
+  std::string reference_receiver;
+  std::string loss = "squared";
 };
 
 nlohmann::json SummaryJson(const ErrorSummary& s) {
@@ -64,6 +67,11 @@ int RunCompare(const CompareArgs& args) {
   Result<GaugePolicy> gauge = ParseGaugePolicy(args.gauge);
   if (!gauge.ok()) return Fail(cmd, gauge.status());
   copt.calibration.gauge = *gauge;
+  copt.calibration.reference = args.reference;
+  copt.calibration.reference_receiver = args.reference_receiver;
+  Result<Loss> loss = ParseLoss(args.loss);
+  if (!loss.ok()) return Fail(cmd, loss.status());
+  copt.calibration.loss = *loss;
   if (args.folds == 1 || args.folds < 0) {
     return Fail(cmd, InvalidArgument("--folds must be 0 (no held-out "
                                      "evaluation) or at least 2"));
@@ -107,7 +115,8 @@ int RunCompare(const CompareArgs& args) {
         {"seed", copt.seed},
         {"unit", unit},
         {"methods", std::move(methods)}};
-    content = j.dump(2) + "\n";
+    content =
+        j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
   } else {
     std::ostringstream out;
     out << args.input << ": " << obs.size() << " observations, "
@@ -148,6 +157,9 @@ int RunCompare(const CompareArgs& args) {
                       Percent(r.heldout.coverage()).c_str());
         out << line;
       }
+      if (r.failed_folds > 0) {
+        out << "   (" << r.failed_folds << " fold(s) could not be fitted)";
+      }
       if (r.train.coverage() < 1.0) {
         out << "   (train coverage " << Percent(r.train.coverage()) << ")";
       }
@@ -174,7 +186,16 @@ void AddCompareCommand(CLI::App& app, Action* run) {
   cmd->add_option("--methods", args->methods,
                   "methods to compare (default: none uniform iterative mean "
                   "joint)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  cmd->add_option("--reference", args->reference,
+                  "gauge reference; iterative: reference transmitter");
+  cmd->add_option("--reference-receiver", args->reference_receiver,
+                  "iterative: reference receiver");
+  cmd->add_option("--loss", args->loss,
+                  "squared, huber, cauchy or tukey (robust fits by IRLS)")
+      ->capture_default_str();
   cmd->add_option("--gauge", args->gauge, "reference or sum-to-zero")
       ->capture_default_str();
   cmd->add_option("--folds", args->folds,

@@ -1,4 +1,5 @@
 // macrocal fit: estimate every device's parameters and write them out.
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -22,6 +23,9 @@ struct FitArgs {
   std::string input;
   std::string output = "-";
   std::string format = "auto";
+  std::string loss = "squared";
+  double loss_tuning = 0;
+  std::string residuals;
 };
 
 std::string TextReport(const Model& model, const PairObservations& obs,
@@ -54,6 +58,20 @@ std::string TextReport(const Model& model, const PairObservations& obs,
                 static_cast<long long>(st.degrees_of_freedom), st.rms_residual,
                 model.calibrated_unit().c_str());
   out << line;
+  std::snprintf(line, sizeof(line),
+                "chi2 %.6g on %lld degrees of freedom (chi2/dof %.4g)\n",
+                st.chi2, static_cast<long long>(st.degrees_of_freedom),
+                st.reduced_chi2);
+  out << line;
+  if (st.irls_iterations > 0) {
+    std::snprintf(line, sizeof(line),
+                  "robust loss %s: %d reweighting iterations, robust scale "
+                  "%.4g %s, %lld observations down-weighted below 0.5\n",
+                  ToString(r.loss), st.irls_iterations, st.robust_scale,
+                  model.calibrated_unit().c_str(),
+                  static_cast<long long>(st.downweighted));
+    out << line;
+  }
   if (!st.backend.empty()) out << "solver: " << st.backend << "\n";
   for (const std::string& note : r.notes) out << "note: " << note << "\n";
   out << "\ndevice";
@@ -100,6 +118,8 @@ int RunFit(const FitArgs& args) {
   if (format != "text" && format != "json" && format != "csv") {
     return Fail(cmd, InvalidArgument("--format must be text, json or csv"));
   }
+  Result<Loss> loss = ParseLoss(args.loss);
+  if (!loss.ok()) return Fail(cmd, loss.status());
   Result<LoadedObservations> loaded = LoadObservations(
       args.input, **model, /*require_reference=*/*method != Method::kNone);
   if (!loaded.ok()) return Fail(cmd, loaded.status());
@@ -109,15 +129,40 @@ int RunFit(const FitArgs& args) {
   copt.gauge = *gauge;
   copt.reference = args.reference;
   copt.reference_receiver = args.reference_receiver;
+  copt.loss = *loss;
+  copt.loss_tuning = args.loss_tuning;
   Result<CalibrationResult> result = Calibrate(**model, obs, copt);
   if (!result.ok()) return Fail(cmd, result.status());
   std::string content;
   if (format == "json") {
-    content = ParametersToJson(**model, obs, *result).dump(2) + "\n";
+    content =
+        ParametersToJson(**model, obs, *result)
+            .dump(2, ' ', false, nlohmann::json::error_handler_t::replace) +
+        "\n";
   } else if (format == "csv") {
     content = ParametersToCsv(**model, obs, *result);
   } else {
     content = TextReport(**model, obs, *result);
+  }
+  if (!args.residuals.empty()) {
+    // Every input column, then the residual and the robust weight.
+    const CsvTable& table = loaded->table;
+    std::string out(table.RawHeader());
+    out += ",residual,robust_weight\n";
+    for (int64_t r = 0; r < table.num_rows(); ++r) {
+      out += table.RawRow(r);
+      out += ',';
+      if (std::isfinite(result->residual[r]))
+        out += FormatDouble(result->residual[r]);
+      out += ',';
+      if (std::isfinite(result->robust_weight[r])) {
+        out += FormatDouble(result->robust_weight[r]);
+      }
+      out += '\n';
+    }
+    if (Status s = WriteFileAtomically(args.residuals, out); !s.ok()) {
+      return Fail(cmd, s);
+    }
   }
   if (Status s = WriteFileAtomically(args.output, content); !s.ok()) {
     return Fail(cmd, s);
@@ -158,6 +203,16 @@ void AddFitCommand(CLI::App& app, Action* run) {
                   "text, json or csv (auto: text on stdout, else by extension, "
                   "json by default)")
       ->capture_default_str();
+  cmd->add_option("--loss", args->loss,
+                  "squared, huber, cauchy or tukey (robust fits by IRLS)")
+      ->capture_default_str();
+  cmd->add_option("--loss-tuning", args->loss_tuning,
+                  "tuning constant in robust-scale units (0: 1.345 huber, "
+                  "2.385 cauchy, 4.685 tukey)")
+      ->capture_default_str();
+  cmd->add_option("--residuals", args->residuals,
+                  "also write every input row with its residual and robust "
+                  "weight (CSV)");
   cmd->callback([args, run] { *run = [args] { return RunFit(*args); }; });
 }
 

@@ -33,7 +33,10 @@ int RunSimulate(const SimulateArgs& args) {
   if (!sim.ok()) return Fail("simulate", sim.status());
   if (!args.truth_params.empty()) {
     Status s = WriteFileAtomically(
-        args.truth_params, ranging::TrueParametersJson(*sim).dump(2) + "\n");
+        args.truth_params,
+        ranging::TrueParametersJson(*sim).dump(
+            2, ' ', false, nlohmann::json::error_handler_t::replace) +
+            "\n");
     if (!s.ok()) return Fail("simulate", s);
   }
   Status s = WriteFileAtomically(args.output, ranging::SimulationToCsv(*sim));

@@ -59,6 +59,18 @@ AtomicFileWriter::AtomicFileWriter(std::string path) : path_(std::move(path)) {
     status_ = IoError(path_ + ": cannot write: it is a directory");
     return;
   }
+  const auto existing = std::filesystem::status(destination, error).type();
+  if (existing != std::filesystem::file_type::not_found &&
+      existing != std::filesystem::file_type::regular && !error) {
+    direct_ = true;
+    errno = 0;
+    file_.open(path_, std::ios::out | std::ios::binary);
+    if (!file_.is_open()) {
+      status_ =
+          IoError(path_ + ": cannot open (" + StreamFailureReason(errno) + ")");
+    }
+    return;
+  }
   temp_path_ = (directory / ("." + base + ".tmp." + std::to_string(::getpid()) +
                              "." + std::to_string(temp_counter++)))
                    .string();
@@ -94,6 +106,18 @@ Status AtomicFileWriter::Commit() {
     std::cout.flush();
     if (!std::cout) {
       status_ = IoError("writing to standard output failed (" +
+                        StreamFailureReason(errno) + ")");
+      return status_;
+    }
+    committed_ = true;
+    return Status::Ok();
+  }
+  if (direct_) {
+    errno = 0;
+    file_.flush();
+    file_.close();
+    if (!file_) {
+      status_ = IoError(path_ + ": writing failed (" +
                         StreamFailureReason(errno) + ")");
       return status_;
     }

@@ -12,6 +12,7 @@
 
 #include "macrocal/observation_graph.h"
 #include "macrocal/parameter_mapping.h"
+#include "macrocal/robust_loss.h"
 #include "macrocal/sparse_least_squares.h"
 
 namespace macrocal {
@@ -45,6 +46,7 @@ struct Stage {
 struct StageOutcome {
   std::vector<ComponentGauge> gauge;
   FitStatistics statistics;
+  std::vector<double> robust_weight;  // per observation row, NaN if unused
 };
 
 enum class Removal : uint8_t { kNone, kUnidentified, kHeld, kPinned };
@@ -268,6 +270,7 @@ void StageSolver::BuildRows(const Stage& stage) {
 
 void StageSolver::AnalyseLocalIdentifiability() {
   const int32_t n = mapping_.num_unknowns();
+  std::vector<std::string> hold_notes;
   // Group unknowns by owning device (shared unknowns form one extra group).
   std::vector<int32_t> group_of(n, -1), position(n, -1);
   std::vector<int32_t> device_group(num_devices_, -1);
@@ -368,13 +371,29 @@ void StageSolver::AnalyseLocalIdentifiability() {
         }
       }
       holds_.push_back(std::move(hold));
-      notes_.push_back("the data cannot separate " + UnknownName(u) +
-                       " from the other "
-                       "parameters of " +
-                       DeviceOf(u) + ": changing it by 1" + combination +
-                       " leaves every prediction unchanged; " + UnknownName(u) +
-                       " is held at " + FormatNumber(CurrentValue(u)));
+      hold_notes.push_back("the data cannot separate " + UnknownName(u) +
+                           " from the other "
+                           "parameters of " +
+                           DeviceOf(u) + ": changing it by 1" + combination +
+                           " leaves every prediction unchanged; " +
+                           UnknownName(u) + " is held at " +
+                           FormatNumber(CurrentValue(u)));
     }
+  }
+  // Many devices in the same situation (a role-wise stage where every
+  // device sees one distance): one note with the first example.
+  if (hold_notes.size() <= 3) {
+    for (std::string& note : hold_notes) notes_.push_back(std::move(note));
+  } else {
+    std::string devices;
+    for (size_t h = 0; h < holds_.size() && h < 8; ++h) {
+      devices += (h ? ", " : "") + UnknownName(holds_[h].unknown);
+    }
+    notes_.push_back(std::to_string(hold_notes.size()) +
+                     " parameters are held because the data cannot separate "
+                     "them from another parameter of the same device (" +
+                     devices + (holds_.size() > 8 ? ", ..." : "") +
+                     "); for example, " + hold_notes.front());
   }
 }
 
@@ -671,6 +690,56 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   }
   Result<LeastSquaresSolution> solved = SolveSparseLeastSquares(reduced);
   if (!solved.ok()) return solved.status();
+  // Robust loss: iteratively reweighted least squares on the same system.
+  std::vector<double> robust(reduced.num_rows, 1.0);
+  int irls_iterations = 0;
+  double robust_scale = 0;
+  if (options_.loss != Loss::kSquared && solved->dependent.empty()) {
+    const std::vector<double> prior = reduced.weight;
+    std::vector<double> residual(reduced.num_rows);
+    auto residuals = [&](const std::vector<double>& x) {
+      for (int64_t r = 0; r < reduced.num_rows; ++r) {
+        double v = -reduced.rhs[r];
+        for (int k = 0; k < width; ++k) {
+          const int32_t c = reduced.column[r * width + k];
+          if (c >= 0) v += reduced.value[r * width + k] * x[c];
+        }
+        residual[r] = v;
+      }
+    };
+    for (int it = 0; it < options_.max_irls_iterations; ++it) {
+      residuals(solved->x);
+      robust_scale = RobustScale(residual);
+      if (!(robust_scale > 0)) break;
+      // Non-convex losses start from a few Huber iterations.
+      const bool warmup = options_.loss == Loss::kTukey && it < 3;
+      const Loss loss = warmup ? Loss::kHuber : options_.loss;
+      const double tuning = (warmup || options_.loss_tuning <= 0)
+                                ? DefaultTuning(loss)
+                                : options_.loss_tuning;
+      reduced.weight.assign(reduced.num_rows, 1.0);
+      for (int64_t r = 0; r < reduced.num_rows; ++r) {
+        robust[r] = RobustWeight(loss, residual[r] / robust_scale, tuning);
+        // A zero weight would empty columns; a tiny one keeps them defined
+        // and lets the pivot check report what the data no longer support.
+        reduced.weight[r] =
+            std::max(robust[r], 1e-12) * (prior.empty() ? 1.0 : prior[r]);
+      }
+      Result<LeastSquaresSolution> next = SolveSparseLeastSquares(reduced);
+      if (!next.ok()) return next.status();
+      ++irls_iterations;
+      double change = 0, size = 0;
+      if (next->dependent.empty()) {
+        for (size_t j = 0; j < next->x.size(); ++j) {
+          change = std::max(change, std::abs(next->x[j] - solved->x[j]));
+          size = std::max(size, std::abs(solved->x[j]));
+        }
+      }
+      solved = std::move(next);
+      if (!solved->dependent.empty()) break;
+      if (!warmup && change <= 1e-10 * (1 + size)) break;
+    }
+  }
   if (!solved->dependent.empty()) {
     std::vector<std::string> devices;
     std::string names;
@@ -690,8 +759,10 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
             " beyond the model's declared gauge: the least-squares system is "
             "rank-deficient there. Typical causes: a device seen by a single "
             "partner, a network that splits into groups linked by one pair, "
-            "or tied parameters on a two-coloured (bipartite) network. Add "
-            "observations of these devices or hold their parameters fixed.",
+            "or a two-coloured (bipartite) network, where devices of one "
+            "group only ever pair with devices of the other (an even ring, "
+            "two rows facing each other). Add observations of these devices "
+            "(a pair within one group) or hold their parameters fixed.",
         devices);
   }
   for (size_t j = 0; j < expand.size(); ++j) {
@@ -699,13 +770,16 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   }
   int64_t pins = 0;
   int64_t unreached = 0;
+  std::string unreached_names;
   for (int32_t u = 0; u < n; ++u) {
     switch (removal_[u]) {
       case Removal::kNone:
         break;
       case Removal::kUnidentified:
         if (stage.unreached_keep_default) {
-          ++unreached;
+          if (++unreached <= 5) {
+            unreached_names += (unreached > 1 ? ", " : "") + UnknownName(u);
+          }
         } else {
           SetValue(u, CurrentValue(u), ParameterStatus::kUnidentified);
         }
@@ -722,7 +796,8 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   if (unreached > 0) {
     notes_.push_back(stage.description + ": " + std::to_string(unreached) +
                      " parameter(s) appear in none of this stage's "
-                     "observations and stay uncalibrated (default)");
+                     "observations and stay uncalibrated (default): " +
+                     unreached_names + (unreached > 5 ? ", ..." : ""));
   }
   if (options_.gauge == GaugePolicy::kSumToZero) {
     for (size_t c = 0; c < component_directions_.size(); ++c) {
@@ -772,9 +847,21 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   (void)pins;
   st.degrees_of_freedom = st.observations - st.unknowns;
   st.weighted_rss = solved->weighted_rss;
+  st.chi2 = solved->weighted_rss;
+  st.reduced_chi2 = st.degrees_of_freedom > 0
+                        ? st.chi2 / static_cast<double>(st.degrees_of_freedom)
+                        : 0.0;
+  st.irls_iterations = irls_iterations;
+  st.robust_scale = robust_scale;
+  outcome.robust_weight.assign(obs_.size(),
+                               std::numeric_limits<double>::quiet_NaN());
+  for (int64_t r = 0; r < reduced.num_rows; ++r) {
+    outcome.robust_weight[row_of_[r]] = robust[r];
+    st.downweighted += robust[r] < 0.5;
+  }
   double weight_sum = 0;
-  for (int64_t r = 0; r < system_.num_rows; ++r) {
-    weight_sum += system_.weight.empty() ? 1.0 : system_.weight[r];
+  for (int64_t r = 0; r < reduced.num_rows; ++r) {
+    weight_sum += reduced.weight.empty() ? 1.0 : reduced.weight[r];
   }
   st.rms_residual =
       weight_sum > 0 ? std::sqrt(st.weighted_rss / weight_sum) : 0;
@@ -801,6 +888,47 @@ int32_t MostObserved(const PairObservations& obs, int role,
   return best;
 }
 
+// Residual of every observation under the final values (NaN where a
+// parameter it needs is unidentified), and the RMS over those, so that
+// multi-stage methods and `none` report the fit of the whole data set.
+void FinishResiduals(const PairObservations& obs, const DesignRows& rows,
+                     CalibrationResult* result) {
+  const int width = rows.num_terms();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  result->residual.assign(obs.size(), nan);
+  if (result->robust_weight.empty())
+    result->robust_weight.assign(obs.size(), nan);
+  if (rows.target.empty()) return;
+  const ParameterValues& v = result->values;
+  double sum = 0, weight_sum = 0;
+  int64_t count = 0;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    double prediction = rows.offset[i];
+    bool usable = true;
+    for (int k = 0; k < width && usable; ++k) {
+      const Term& term = rows.terms[k];
+      const int32_t d = term.endpoint == 0 ? obs.source[i] : obs.target[i];
+      usable = v.usable(d, term.slot);
+      prediction += rows.coefficients[i * width + k] * v.value(d, term.slot);
+    }
+    if (!usable) continue;
+    const double r = prediction - rows.target[i];
+    result->residual[i] = r;
+    const double w = obs.weight_of(i);
+    sum += w * r * r;
+    weight_sum += w;
+    ++count;
+  }
+  FitStatistics& st = result->statistics;
+  st.rms_residual = weight_sum > 0 ? std::sqrt(sum / weight_sum) : 0.0;
+  if (result->method == Method::kNone) {
+    st.observations = count;
+    st.degrees_of_freedom = count;
+    st.weighted_rss = st.chi2 = sum;
+    st.reduced_chi2 = count > 0 ? sum / static_cast<double>(count) : 0.0;
+  }
+}
+
 }  // namespace
 
 ParameterValues DefaultValues(const Model& model, int32_t num_devices) {
@@ -823,9 +951,15 @@ Result<CalibrationResult> Calibrate(const Model& model,
   CalibrationResult result;
   result.method = options.method;
   result.gauge_policy = options.gauge;
+  result.loss = options.loss;
   result.values = DefaultValues(model, observations.devices.size());
   if (options.method == Method::kNone) {
     result.stages.push_back("none: every device keeps its default parameters");
+    DesignRows rows;
+    if (observations.has_reference() &&
+        model.Linearize(observations, result.values, &rows).ok()) {
+      FinishResiduals(observations, rows, &result);
+    }
     return result;
   }
   for (const std::string* id :
@@ -834,6 +968,12 @@ Result<CalibrationResult> Calibrate(const Model& model,
       return Status(StatusCode::kNotFound, "reference device '" + *id +
                                                "' is not in the observations");
     }
+  }
+  if (!options.reference.empty() && options.gauge == GaugePolicy::kSumToZero &&
+      options.method != Method::kIterative) {
+    result.notes.push_back("the reference device '" + options.reference +
+                           "' is not used: the sum-to-zero gauge has none "
+                           "(use --gauge reference)");
   }
   DesignRows rows;
   if (Status s = model.Linearize(observations, result.values, &rows); !s.ok()) {
@@ -911,7 +1051,7 @@ Result<CalibrationResult> Calibrate(const Model& model,
                       ? MostObserved(observations, 1, heard)
                       : observations.devices.Find(options.reference_receiver);
       if (!heard[b]) {
-        return Status(StatusCode::kUnidentifiable,
+        return Status(StatusCode::kInvalidArgument,
                       "iterative: the reference " + roles[1] + " '" +
                           observations.devices.name(b) +
                           "' never hears the "
@@ -953,7 +1093,9 @@ Result<CalibrationResult> Calibrate(const Model& model,
     result.stages.push_back(stage.description);
     result.gauge = std::move(outcome->gauge);
     result.statistics = outcome->statistics;
+    result.robust_weight = std::move(outcome->robust_weight);
   }
+  FinishResiduals(observations, rows, &result);
   return result;
 }
 

@@ -29,7 +29,6 @@ Result<Method> ParseMethod(std::string_view name) {
   for (Method m : AllMethods()) {
     if (name == ToString(m)) return m;
   }
-  if (name == "reference") return Method::kIterative;
   return InvalidArgument("unknown method '" + std::string(name) +
                          "' (choose none, uniform, iterative, mean or joint)");
 }

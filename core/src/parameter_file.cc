@@ -1,5 +1,6 @@
 #include "macrocal/parameter_file.h"
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -24,6 +25,12 @@ ParameterStatus StatusFromString(const std::string& s, bool* ok) {
   }
   *ok = false;
   return ParameterStatus::kUnidentified;
+}
+
+std::string ShortestDouble(double v) {
+  char buffer[32];
+  auto [end, ec] = std::to_chars(buffer, buffer + sizeof(buffer), v);
+  return std::string(buffer, end);
 }
 
 }  // namespace
@@ -87,6 +94,12 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
               {"degrees_of_freedom", st.degrees_of_freedom},
               {"weighted_rss", st.weighted_rss},
               {"rms_residual", st.rms_residual},
+              {"chi2", st.chi2},
+              {"reduced_chi2", st.reduced_chi2},
+              {"loss", ToString(result.loss)},
+              {"irls_iterations", st.irls_iterations},
+              {"robust_scale", st.robust_scale},
+              {"downweighted", st.downweighted},
               {"residual_unit", model.calibrated_unit()},
               {"backend", st.backend},
               {"stages", result.stages},
@@ -97,7 +110,6 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
 std::string ParametersToCsv(const Model& model, const PairObservations& obs,
                             const CalibrationResult& result) {
   std::ostringstream out;
-  out.precision(17);
   out << "device,parameter,value,unit,status\n";
   const auto& specs = model.parameters();
   for (int32_t d = 0; d < obs.devices.size(); ++d) {
@@ -105,9 +117,10 @@ std::string ParametersToCsv(const Model& model, const PairObservations& obs,
       const int slot = static_cast<int>(s);
       const ParameterStatus st = result.values.status(d, slot);
       out << CsvEscape(obs.devices.name(d)) << ',' << specs[s].name << ',';
-      if (st != ParameterStatus::kUnidentified)
-        out << result.values.value(d, slot);
-      out << ',' << specs[s].unit << ',' << ToString(st) << '\n';
+      if (st != ParameterStatus::kUnidentified) {
+        out << ShortestDouble(result.values.value(d, slot));
+      }
+      out << ',' << CsvEscape(specs[s].unit) << ',' << ToString(st) << '\n';
     }
   }
   return out.str();

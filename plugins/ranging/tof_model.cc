@@ -17,6 +17,10 @@ TofModel::TofModel(TofOptions options) : options_(std::move(options)) {
 
 Result<std::unique_ptr<Model>> TofModel::Create(const nlohmann::json& json) {
   TofOptions options;
+  if (!json.is_object()) {
+    return InvalidArgument("tof model: options must be a JSON object, got " +
+                           std::string(json.type_name()));
+  }
   for (const auto& [key, value] : json.items()) {
     if (key == "unit" && value.is_string()) {
       options.unit = value.get<std::string>();

@@ -250,4 +250,51 @@ TEST_F(CliTest, ApplyRejectsABadParameterFile) {
   EXPECT_FALSE(fs::exists(Path("out.csv")));
 }
 
+TEST_F(CliTest, WritingToDevNullLeavesItADevice) {
+  const std::string obs = Path("obs.csv");
+  ASSERT_EQ(Run("simulate calamari -o " + obs).exit_code, 0);
+  ASSERT_EQ(Run("fit --unit cm " + obs + " -o /dev/null").exit_code, 0);
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+}
+
+TEST_F(CliTest, ApplyNeedsNoTruth) {
+  const std::string obs = Path("obs.csv");
+  ASSERT_EQ(Run("simulate calamari -o " + obs).exit_code, 0);
+  ASSERT_EQ(Run("fit --unit cm " + obs + " -o " + Path("p.json")).exit_code, 0);
+  // New readings whose truth column is empty or zero: apply ignores it.
+  Write("new.csv",
+        "transmitter,receiver,measured,truth\nn0,n1,80,\nn1,n0,90,0\n");
+  const RunResult r = Run("apply --params " + Path("p.json") + " " +
+                          Path("new.csv") + " -o " + Path("out.csv"));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(Read(Path("out.csv")).find("n0,n1,80,,"), std::string::npos);
+}
+
+TEST_F(CliTest, ListOptionsDoNotSwallowTheInput) {
+  const std::string obs = Path("obs.csv");
+  ASSERT_EQ(Run("simulate calamari -o " + obs).exit_code, 0);
+  const RunResult r = Run("compare --unit cm --methods none,joint " + obs +
+                          " --folds 0 --format json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["methods"].size(), 2u);
+}
+
+TEST_F(CliTest, RobustFitWritesResiduals) {
+  const std::string obs = Path("obs.csv");
+  ASSERT_EQ(Run("simulate calamari -o " + obs).exit_code, 0);
+  const RunResult r = Run("fit --unit cm --loss tukey " + obs + " -o " +
+                          Path("p.json") + " --residuals " + Path("res.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream res(Read(Path("res.csv")));
+  std::string header;
+  std::getline(res, header);
+  EXPECT_EQ(header, std::string(Read(obs).substr(0, Read(obs).find('\n'))) +
+                        ",residual,robust_weight");
+  const auto p = nlohmann::json::parse(Read(Path("p.json")));
+  EXPECT_EQ(p["fit"]["loss"], "tukey");
+  EXPECT_GT(p["fit"]["irls_iterations"].get<int>(), 0);
+  EXPECT_EQ(Run("fit --loss l1 " + obs).exit_code, 2);
+}
+
 }  // namespace

@@ -4,7 +4,9 @@
 // flushes, closes and renames it over the destination. If Commit() is never
 // called (an error part-way), the destructor removes the temporary, so no
 // half-written output is ever left behind. The path "-" means standard output
-// (written directly, nothing to roll back).
+// (written directly, nothing to roll back); so is an existing destination
+// that is not a regular file, such as /dev/null or a FIFO, which a rename
+// would replace.
 #ifndef MACROCAL_ATOMIC_FILE_H_
 #define MACROCAL_ATOMIC_FILE_H_
 
@@ -36,6 +38,7 @@ class AtomicFileWriter {
   std::string temp_path_;
   std::ofstream file_;
   bool to_stdout_ = false;
+  bool direct_ = false;       // a device or FIFO (e.g. /dev/null): no rename
   bool temp_exists_ = false;  // temp_path_ is on disk and ours to remove
   bool committed_ = false;
   Status status_;

@@ -17,6 +17,10 @@
 // to zero over the component (transmitters and receivers share the common
 // terms equally). Predictions do not depend on the choice.
 //
+// Robust fits. With a robust loss every stage is solved by iteratively
+// reweighted least squares; the residual and final weight of every
+// observation are in the result.
+//
 // Identifiability. A parameter no observation touches is reported
 // unidentified and gets no value. A device whose own parameters the data
 // cannot separate (a receiver that hears a single distance: only bias +
@@ -33,6 +37,7 @@
 #include "macrocal/model.h"
 #include "macrocal/observations.h"
 #include "macrocal/parameter_values.h"
+#include "macrocal/robust_loss.h"
 #include "macrocal/status.h"
 
 namespace macrocal {
@@ -55,6 +60,10 @@ struct CalibrationOptions {
   // The iterative method's role-1 reference (empty: the most observed
   // device that the role-0 reference reaches).
   std::string reference_receiver;
+  // Robust estimation by IRLS (robust_loss.h); squared = plain least squares.
+  Loss loss = Loss::kSquared;
+  double loss_tuning = 0;  // 0: the loss's default constant
+  int max_irls_iterations = 50;
 };
 
 struct ComponentGauge {
@@ -71,18 +80,32 @@ struct FitStatistics {
   int64_t gauge_constraints = 0;
   int64_t degrees_of_freedom = 0;
   double weighted_rss = 0;  // Σ w r² in target units²
-  double rms_residual = 0;  // sqrt(Σ w r² / Σ w)
+  double rms_residual = 0;  // sqrt(Σ w r² / Σ w), over every observation
+  // χ² = Σ w r² of the last stage with its final weights, against its
+  // degrees of freedom; when the weights are inverse variances χ²/dof ≈ 1
+  // for a model that fits.
+  double chi2 = 0;
+  double reduced_chi2 = 0;
+  double robust_scale = 0;   // MAD/0.6745 of the residuals (robust fits)
+  int irls_iterations = 0;   // 0 for plain least squares
+  int64_t downweighted = 0;  // observations with robust weight < 0.5
   std::string backend;
 };
 
 struct CalibrationResult {
   Method method = Method::kJoint;
   GaugePolicy gauge_policy = GaugePolicy::kSumToZero;
+  Loss loss = Loss::kSquared;
   ParameterValues values;
   std::vector<ComponentGauge> gauge;
   FitStatistics statistics;
   std::vector<std::string> stages;  // what each stage did
   std::vector<std::string> notes;   // held / unidentified parameters
+  // Per observation (input order) of the last stage: residual = prediction −
+  // target in target units, and the robust weight (1 for squared loss); NaN
+  // for observations that stage did not use.
+  std::vector<double> residual;
+  std::vector<double> robust_weight;
 };
 
 Result<CalibrationResult> Calibrate(const Model& model,

@@ -4,7 +4,7 @@
 // and its options, the method, the gauge in force per connected component,
 // the parameter declarations (name, unit, default, role), one object per
 // device with every parameter's value and status (value null when the data
-// cannot identify it), and fit statistics. docs/file-formats.md describes it.
+// cannot identify it), and fit statistics. docs/input-format.md describes it.
 // The CSV form is long: device,parameter,value,unit,status.
 #ifndef MACROCAL_PARAMETER_FILE_H_
 #define MACROCAL_PARAMETER_FILE_H_
