@@ -693,6 +693,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   // Robust loss: iteratively reweighted least squares on the same system.
   std::vector<double> robust(reduced.num_rows, 1.0);
   int irls_iterations = 0;
+  bool irls_converged = false;
   double robust_scale = 0;
   if (options_.loss != Loss::kSquared && solved->dependent.empty()) {
     const std::vector<double> prior = reduced.weight;
@@ -737,7 +738,16 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       }
       solved = std::move(next);
       if (!solved->dependent.empty()) break;
-      if (!warmup && change <= 1e-10 * (1 + size)) break;
+      if (!warmup && change <= 1e-10 * (1 + size)) {
+        irls_converged = true;
+        break;
+      }
+    }
+    if (!irls_converged && solved->dependent.empty() && robust_scale > 0) {
+      notes_.push_back(std::string("robust loss ") + ToString(options_.loss) +
+                       ": the reweighting did not settle within " +
+                       std::to_string(options_.max_irls_iterations) +
+                       " iterations; the last iterate is reported");
     }
   }
   if (!solved->dependent.empty()) {
