@@ -3,7 +3,9 @@ include(GoogleTest)
 
 # Real measured data lives beside the checkout (../shared/data); tests that need
 # it skip with a message when it is absent.
-get_filename_component(MACROCAL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+get_filename_component(MACROCAL_SHARED_DATA_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+set(MACROCAL_SHARED_DATA "${MACROCAL_SHARED_DATA_DEFAULT}" CACHE PATH
+    "Folder of the real measured data sets (tests skip when absent)")
 
 # One test executable per source directory under tests/, mirroring the tree.
 function(macrocal_add_test_dir dir)

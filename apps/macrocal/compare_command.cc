@@ -26,7 +26,7 @@ struct CompareArgs {
   std::string loss = "squared";
 };
 
-nlohmann::json SummaryJson(const ErrorSummary& s) {
+nlohmann::ordered_json SummaryJson(const ErrorSummary& s) {
   return {{"avg_rel_error", s.avg_rel_error},
           {"rmse", s.rmse},
           {"max_abs_error", s.max_abs_error},
@@ -91,9 +91,9 @@ int RunCompare(const CompareArgs& args) {
   const std::string unit = (*model)->calibrated_unit();
   std::string content;
   if (args.format == "json") {
-    nlohmann::json methods = nlohmann::json::object();
+    nlohmann::ordered_json methods = nlohmann::ordered_json::object();
     for (const MethodComparison& r : *rows) {
-      nlohmann::json m;
+      nlohmann::ordered_json m;
       if (!r.ok) {
         m["error"] = r.message;
       } else {
@@ -105,7 +105,7 @@ int RunCompare(const CompareArgs& args) {
       }
       methods[ToString(r.method)] = std::move(m);
     }
-    nlohmann::json j = {
+    nlohmann::ordered_json j = {
         {"input", args.input},
         {"model",
          {{"name", (*model)->name()}, {"options", (*model)->options()}}},
@@ -113,10 +113,13 @@ int RunCompare(const CompareArgs& args) {
         {"devices", obs.devices.size()},
         {"folds", copt.folds},
         {"seed", copt.seed},
+        {"loss", ToString(copt.calibration.loss)},
+        {"gauge", ToString(copt.calibration.gauge)},
         {"unit", unit},
         {"methods", std::move(methods)}};
-    content =
-        j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+    content = j.dump(2, ' ', false,
+                     nlohmann::ordered_json::error_handler_t::replace) +
+              "\n";
   } else {
     std::ostringstream out;
     out << args.input << ": " << obs.size() << " observations, "

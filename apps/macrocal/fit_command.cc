@@ -118,6 +118,11 @@ int RunFit(const FitArgs& args) {
   if (format != "text" && format != "json" && format != "csv") {
     return Fail(cmd, InvalidArgument("--format must be text, json or csv"));
   }
+  if (!args.residuals.empty() && args.residuals == args.output &&
+      args.output != "-") {
+    return Fail(cmd, InvalidArgument("--residuals and -o name the same file '" +
+                                     args.output + "'"));
+  }
   Result<Loss> loss = ParseLoss(args.loss);
   if (!loss.ok()) return Fail(cmd, loss.status());
   Result<LoadedObservations> loaded = LoadObservations(

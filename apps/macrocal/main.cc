@@ -7,6 +7,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "macrocal: relative calibration of sensor networks as parameter "
       "estimation (Whitehouse & Culler, WSNA 2002)"};
+  app.set_version_flag("--version", "macrocal 0.1.0");
   app.require_subcommand(1);
   macrocal::cli::Action run;
   macrocal::cli::AddSimulateCommand(app, &run);

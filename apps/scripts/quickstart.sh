@@ -5,7 +5,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 "$root/apps/scripts/setup.sh"
 mkdir -p "$root/build"
-"$root/apps/scripts/build.sh" "$root/build/release" -DMACROCAL_BUILD_TESTS=OFF -DMACROCAL_BUILD_BENCHMARKS=OFF
+TARGET=macrocal "$root/apps/scripts/build.sh" "$root/build/release"
 echo
 exec "$root/build/release/apps/macrocal" compare --model tof --unit cm \
   "$root/examples/calamari/calamari-seed5.csv"

@@ -16,13 +16,13 @@ done
 mkdir -p "$root/build"
 if ((sanitize)); then
   build="$root/build/sanitize"
-  "$root/apps/scripts/build.sh" "$build" -DMACROCAL_SANITIZE=ON -DMACROCAL_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=Debug
+  "$root/apps/scripts/build.sh" "$build" -DMACROCAL_SANITIZE=ON -DMACROCAL_BUILD_TESTS=ON -DMACROCAL_BUILD_BENCHMARKS=OFF -DCMAKE_BUILD_TYPE=Debug
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 else
   build="$root/build/release"
-  "$root/apps/scripts/build.sh" "$build"
+  "$root/apps/scripts/build.sh" "$build" -DMACROCAL_BUILD_TESTS=ON -DMACROCAL_BUILD_BENCHMARKS=ON
 fi
 exclude=(-LE slow)
 ((slow)) && exclude=()
 cd "$build"
-ctest --output-on-failure -j "$(nproc)" "${exclude[@]}"
+ctest --output-on-failure --no-tests=error -j "$(nproc)" "${exclude[@]}"

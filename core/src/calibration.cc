@@ -778,7 +778,6 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   for (size_t j = 0; j < expand.size(); ++j) {
     SetValue(expand[j], solved->x[j], ParameterStatus::kEstimated);
   }
-  int64_t pins = 0;
   int64_t unreached = 0;
   std::string unreached_names;
   for (int32_t u = 0; u < n; ++u) {
@@ -799,7 +798,6 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
         break;
       case Removal::kPinned:
         SetValue(u, CurrentValue(u), ParameterStatus::kGaugeFixed);
-        ++pins;
         break;
     }
   }
@@ -845,7 +843,6 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       g.reference.clear();
       g.pinned.clear();
     }
-    pins = 0;
   }
   FitStatistics& st = outcome.statistics;
   st.observations = system_.num_rows;
@@ -854,7 +851,6 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   for (const auto& dirs : component_directions_) {
     st.gauge_constraints += static_cast<int64_t>(dirs.size());
   }
-  (void)pins;
   st.degrees_of_freedom = st.observations - st.unknowns;
   st.weighted_rss = solved->weighted_rss;
   st.chi2 = solved->weighted_rss;
