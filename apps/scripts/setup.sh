@@ -2,7 +2,11 @@
 # Installs the Debian 12 packages macrocal needs; skips what is there.
 set -euo pipefail
 packages=(cmake ninja-build g++ pkg-config
-  libeigen3-dev libsuitesparse-dev libboost-graph-dev libboost-math-dev
+  libeigen3-dev libsuitesparse-dev libmetis-dev
+  # OpenBLAS becomes CHOLMOD's libblas.so.3: its factorisation runs ~2x
+  # faster than with ATLAS; serial beats the pthreads build on 2 cores.
+  libopenblas0-serial
+  libboost-graph-dev libboost-math-dev
   libgtest-dev libgmock-dev libbenchmark-dev libceres-dev
   libcli11-dev nlohmann-json3-dev)
 missing=()

@@ -1,11 +1,20 @@
 #include "macrocal/sparse_least_squares.h"
 
 #include <cholmod.h>
+#include <dlfcn.h>
+#include <metis.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <memory>
+#include <mutex>
+#include <numeric>
+#include <thread>
+#include <tuple>
 #include <utility>
 
 namespace macrocal {
@@ -20,12 +29,6 @@ class CholmodSession {
     cholmod_l_start(&common_);
     common_.print = 0;
     common_.error_handler = nullptr;  // errors come back through status
-    // Try AMD and METIS and keep the ordering with the smaller factor: on
-    // geometric networks nested dissection is much better, on small or
-    // dense problems AMD is cheaper to compute.
-    common_.nmethods = 2;
-    common_.method[0].ordering = CHOLMOD_AMD;
-    common_.method[1].ordering = CHOLMOD_METIS;
     common_.postorder = true;
   }
   ~CholmodSession() { cholmod_l_finish(&common_); }
@@ -56,6 +59,275 @@ const char* OrderingName(int ordering) {
     default:
       return "unknown";
   }
+}
+
+// --- Transparent huge pages for CHOLMOD's large blocks ----------------------
+//
+// CHOLMOD writes its large blocks (the factor, the permuted copies of the
+// system) right after allocating them, so a large solve spends much of its
+// time in page faults: ~500 000 of them for a 10⁸-entry factor, each costly
+// on a virtual machine. Where transparent huge pages are on request
+// ("madvise", Debian's default) asking for them cuts the faults ~100-fold.
+// The allocator stays malloc; only the advice is added.
+
+constexpr size_t kHugePage = size_t{2} << 20;
+constexpr size_t kHugePageAdviceMin = size_t{4} << 20;
+
+void AdviseHugePages(void* p, size_t bytes) {
+  if (p == nullptr || bytes < kHugePageAdviceMin) return;
+  const uintptr_t begin =
+      (reinterpret_cast<uintptr_t>(p) + kHugePage - 1) & ~(kHugePage - 1);
+  const uintptr_t end =
+      (reinterpret_cast<uintptr_t>(p) + bytes) & ~(kHugePage - 1);
+  // Advice only: failure (no THP in the kernel) changes nothing.
+  if (end > begin) {
+    madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+  }
+}
+
+#if defined(SUITESPARSE_MAIN_VERSION) && SUITESPARSE_MAIN_VERSION < 7
+void* (*previous_malloc)(size_t) = nullptr;
+void* (*previous_calloc)(size_t, size_t) = nullptr;
+void* (*previous_realloc)(void*, size_t) = nullptr;
+
+void* AdvisedMalloc(size_t bytes) {
+  void* p = previous_malloc(bytes);
+  AdviseHugePages(p, bytes);
+  return p;
+}
+void* AdvisedCalloc(size_t count, size_t size) {
+  void* p = previous_calloc(count, size);
+  size_t bytes = 0;
+  if (!__builtin_mul_overflow(count, size, &bytes)) AdviseHugePages(p, bytes);
+  return p;
+}
+void* AdvisedRealloc(void* old, size_t bytes) {
+  void* p = previous_realloc(old, bytes);
+  AdviseHugePages(p, bytes);
+  return p;
+}
+#endif
+
+// Wraps SuiteSparse's allocation functions (process-wide) once, before the
+// first solve; free is untouched, so blocks from before stay valid.
+void UseHugePagesForLargeBlocks() {
+#if defined(SUITESPARSE_MAIN_VERSION) && SUITESPARSE_MAIN_VERSION < 7
+  static std::once_flag once;
+  std::call_once(once, [] {
+    previous_malloc = SuiteSparse_config.malloc_func;
+    previous_calloc = SuiteSparse_config.calloc_func;
+    previous_realloc = SuiteSparse_config.realloc_func;
+    if (previous_malloc == nullptr || previous_calloc == nullptr ||
+        previous_realloc == nullptr) {
+      return;
+    }
+    SuiteSparse_config.malloc_func = AdvisedMalloc;
+    SuiteSparse_config.calloc_func = AdvisedCalloc;
+    SuiteSparse_config.realloc_func = AdvisedRealloc;
+  });
+#endif
+}
+
+// --- CHOLMOD's own OpenMP loops ---------------------------------------------
+//
+// CHOLMOD runs some supernodal loops (clearing and assembling a supernode)
+// with a fixed team of CHOLMOD_OMP_NUM_THREADS threads (4 in Debian's
+// build). With fewer cores than that the teams oversubscribe the machine, and
+// tens of thousands of small parallel regions cost more than they save
+// (about a third of the factorisation time on two cores). There this thread's
+// parallel regions are made inactive for the solve, so CHOLMOD's loops run
+// serially; a pthreads or serial BLAS, where the flops are, is unaffected.
+// The OpenMP runtime is looked up, not linked: a CHOLMOD without OpenMP has
+// none, and then nothing changes.
+class SerialOpenMpRegions {
+ public:
+  SerialOpenMpRegions() {
+    if (std::thread::hardware_concurrency() >= CHOLMOD_OMP_NUM_THREADS) return;
+    auto get = reinterpret_cast<int (*)()>(
+        dlsym(RTLD_DEFAULT, "omp_get_max_active_levels"));
+    auto set = reinterpret_cast<void (*)(int)>(
+        dlsym(RTLD_DEFAULT, "omp_set_max_active_levels"));
+    if (get == nullptr || set == nullptr) return;
+    saved_ = get();
+    set_ = set;
+    set_(0);  // max-active-levels is per thread (OpenMP ≥ 5.0)
+  }
+  ~SerialOpenMpRegions() {
+    if (set_ != nullptr) set_(saved_);
+  }
+  SerialOpenMpRegions(const SerialOpenMpRegions&) = delete;
+  SerialOpenMpRegions& operator=(const SerialOpenMpRegions&) = delete;
+
+ private:
+  void (*set_)(int) = nullptr;
+  int saved_ = 0;
+};
+
+// --- Fill-reducing ordering on the compressed column graph ------------------
+
+// SplitMix64's finaliser: a well-mixed 64-bit fingerprint of v.
+uint64_t Mix(uint64_t v) {
+  v += 0x9E3779B97F4A7C15ull;
+  v = (v ^ (v >> 30)) * 0xBF58476D1CE4E5B9ull;
+  v = (v ^ (v >> 27)) * 0x94D049BB133111EBull;
+  return v ^ (v >> 31);
+}
+
+// A fill-reducing ordering of the columns of A for AᵀA, from METIS nested
+// dissection on the graph whose vertices are groups of columns with
+// identical row patterns (in calibration a device-role's bias and gain):
+// such columns are indistinguishable in AᵀA, so the compressed graph orders
+// them together, at a fraction of the cost of the full one. Each vertex is
+// weighted by its group's size.
+//
+// mt is Aᵀ (column i = row i of A). On success fills *perm (perm[k] = the
+// column eliminated k-th) and *num_groups; returns false if the graph does
+// not fit METIS's index type or METIS fails, and the caller falls back to
+// CHOLMOD's own orderings.
+bool CompressedNestedDissection(const cholmod_sparse& mt,
+                                std::vector<Index>* perm, Index* num_groups) {
+  const Index n = static_cast<Index>(mt.nrow);
+  const Index m = static_cast<Index>(mt.ncol);
+  const Index* p = static_cast<const Index*>(mt.p);
+  const Index* ri = static_cast<const Index*>(mt.i);
+  constexpr Index kIdxMax = std::numeric_limits<idx_t>::max();
+  if (n > kIdxMax) return false;
+
+  // Group columns by their row sets: a count and two independent 64-bit
+  // fingerprints (sums over the rows, so order does not matter). Two
+  // different sets agreeing on all three is a ~2⁻¹²⁸ event, and would cost
+  // only fill, never correctness: any permutation gives the same solution.
+  std::vector<Index> count(n, 0);
+  std::vector<uint64_t> h1(n, 0);
+  std::vector<uint64_t> h2(n, 0);
+  for (Index i = 0; i < m; ++i) {
+    const uint64_t a = Mix(static_cast<uint64_t>(i));
+    const uint64_t b = Mix(a ^ 0x5851F42D4C957F2Dull);
+    for (Index e = p[i]; e < p[i + 1]; ++e) {
+      ++count[ri[e]];
+      h1[ri[e]] += a;
+      h2[ri[e]] += b;
+    }
+  }
+  std::vector<Index> order(n);
+  std::iota(order.begin(), order.end(), Index{0});
+  std::sort(order.begin(), order.end(), [&](Index x, Index y) {
+    return std::tie(count[x], h1[x], h2[x], x) <
+           std::tie(count[y], h1[y], h2[y], y);
+  });
+  std::vector<Index> group(n);
+  Index ng = 0;
+  for (Index k = 0; k < n; ++k) {
+    const Index j = order[k];
+    const Index prev = k > 0 ? order[k - 1] : 0;
+    if (k == 0 || count[j] != count[prev] || h1[j] != h1[prev] ||
+        h2[j] != h2[prev]) {
+      ++ng;
+    }
+    group[j] = ng - 1;
+  }
+  // Number the groups by their first column, keeping the caller's locality
+  // (METIS's matching visits vertices in this order).
+  {
+    std::vector<Index> renumber(ng, -1);
+    Index next = 0;
+    for (Index j = 0; j < n; ++j) {
+      Index& g = renumber[group[j]];
+      if (g < 0) g = next++;
+      group[j] = g;
+    }
+  }
+  std::vector<Index>().swap(order);
+  std::vector<uint64_t>().swap(h1);
+  std::vector<uint64_t>().swap(h2);
+
+  // The group graph: two groups are adjacent when a row touches both. One
+  // pass counts, one fills (row by row, so memory is read in order), then
+  // each group's list is deduplicated in place.
+  std::vector<Index> in_row;
+  auto groups_of_row = [&](Index i) {
+    in_row.clear();
+    for (Index e = p[i]; e < p[i + 1]; ++e) {
+      const Index g = group[ri[e]];
+      if (std::find(in_row.begin(), in_row.end(), g) == in_row.end()) {
+        in_row.push_back(g);
+      }
+    }
+  };
+  std::vector<Index> start(ng + 1, 0);
+  for (Index i = 0; i < m; ++i) {
+    groups_of_row(i);
+    const Index k = static_cast<Index>(in_row.size());
+    for (Index g : in_row) start[g + 1] += k - 1;
+  }
+  for (Index g = 0; g < ng; ++g) start[g + 1] += start[g];
+  std::vector<idx_t> adjacency(start[ng]);
+  {
+    std::vector<Index> at(start.begin(), start.end() - 1);
+    for (Index i = 0; i < m; ++i) {
+      groups_of_row(i);
+      for (Index g : in_row) {
+        for (Index h : in_row) {
+          if (h != g) adjacency[at[g]++] = static_cast<idx_t>(h);
+        }
+      }
+    }
+  }
+  std::vector<idx_t> xadj(ng + 1, 0);
+  {
+    std::vector<Index> mark(ng, -1);
+    Index kept = 0;
+    for (Index g = 0; g < ng; ++g) {
+      mark[g] = g;
+      for (Index e = start[g]; e < start[g + 1]; ++e) {
+        const idx_t h = adjacency[e];
+        if (mark[h] != g) {
+          mark[h] = g;
+          adjacency[kept++] = h;
+        }
+      }
+      if (kept > kIdxMax) return false;
+      xadj[g + 1] = static_cast<idx_t>(kept);
+    }
+    adjacency.resize(kept);
+  }
+
+  std::vector<idx_t> weight(ng, 0);
+  for (Index j = 0; j < n; ++j) ++weight[group[j]];
+  std::vector<idx_t> metis_perm(ng);
+  if (xadj[ng] == 0) {
+    // No edges (METIS rejects such graphs): no order causes fill.
+    std::iota(metis_perm.begin(), metis_perm.end(), idx_t{0});
+  } else {
+    idx_t nvtxs = static_cast<idx_t>(ng);
+    std::vector<idx_t> metis_iperm(ng);
+    idx_t metis_options[METIS_NOPTIONS];
+    METIS_SetDefaultOptions(metis_options);
+    if (METIS_NodeND(&nvtxs, xadj.data(), adjacency.data(), weight.data(),
+                     metis_options, metis_perm.data(),
+                     metis_iperm.data()) != METIS_OK) {
+      return false;
+    }
+  }
+
+  // Expand: the groups in METIS's order, each group's columns in turn.
+  std::vector<Index> first(ng + 1, 0);
+  for (Index j = 0; j < n; ++j) ++first[group[j] + 1];
+  for (Index g = 0; g < ng; ++g) first[g + 1] += first[g];
+  std::vector<Index> members(n);
+  {
+    std::vector<Index> at(first.begin(), first.end() - 1);
+    for (Index j = 0; j < n; ++j) members[at[group[j]]++] = j;
+  }
+  perm->clear();
+  perm->reserve(n);
+  for (Index k = 0; k < ng; ++k) {
+    const Index g = metis_perm[k];
+    perm->insert(perm->end(), members.begin() + first[g],
+                 members.begin() + first[g + 1]);
+  }
+  *num_groups = ng;
+  return true;
 }
 
 // Pivot (as a fraction of the unit diagonal) of every column of L, indexed by
@@ -133,6 +405,8 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
     scale[j] = 1.0 / norm[j];
   }
 
+  UseHugePagesForLargeBlocks();
+  const SerialOpenMpRegions serial_cholmod_loops;
   CholmodSession session;
   cholmod_common* cc = session.get();
 
@@ -186,8 +460,37 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   auto seconds_since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
   };
+  // Fill-reducing ordering: AMD for small problems, where it is cheap and
+  // good; nested dissection on the compressed column graph for large ones
+  // (on geometric networks its factor is far smaller, and one ordering
+  // instead of CHOLMOD trying several halves the analysis). The analysis
+  // sees only the pattern (a view of mt without values), so the copies
+  // CHOLMOD makes of it carry no values either.
   Clock::time_point t0 = Clock::now();
-  cholmod_factor* factor = cholmod_l_analyze(mt, cc);
+  cholmod_sparse pattern = *mt;
+  pattern.xtype = CHOLMOD_PATTERN;
+  pattern.x = nullptr;
+  cholmod_factor* factor = nullptr;
+  std::string ordering_name;
+  if (n >= options.nested_dissection_min_columns) {
+    std::vector<Index> perm;
+    Index groups = 0;
+    if (CompressedNestedDissection(pattern, &perm, &groups)) {
+      cc->nmethods = 1;
+      cc->method[0].ordering = CHOLMOD_GIVEN;
+      factor = cholmod_l_analyze_p(&pattern, perm.data(), nullptr, 0, cc);
+      ordering_name = "METIS on " + std::to_string(groups) + " column groups";
+    } else {
+      cc->nmethods = 2;
+      cc->method[0].ordering = CHOLMOD_AMD;
+      cc->method[1].ordering = CHOLMOD_METIS;
+      factor = cholmod_l_analyze(&pattern, cc);
+    }
+  } else {
+    cc->nmethods = 1;
+    cc->method[0].ordering = CHOLMOD_AMD;
+    factor = cholmod_l_analyze(&pattern, cc);
+  }
   solution.analyse_seconds = seconds_since(t0);
   if (factor == nullptr) {
     return Status(StatusCode::kNumerical, "CHOLMOD analysis failed (status " +
@@ -219,10 +522,11 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
       solution.dependent.push_back(static_cast<int32_t>(j));
     }
   }
-  solution.backend = std::string("CHOLMOD ") +
-                     (factor->is_super ? "supernodal" : "simplicial") +
-                     (factor->is_ll ? " LLt" : " LDLt") + ", ordering " +
-                     OrderingName(factor->ordering);
+  solution.backend =
+      std::string("CHOLMOD ") +
+      (factor->is_super ? "supernodal" : "simplicial") +
+      (factor->is_ll ? " LLt" : " LDLt") + ", ordering " +
+      (ordering_name.empty() ? OrderingName(factor->ordering) : ordering_name);
   if (!solution.dependent.empty()) return solution;
 
   // Normal equations on the scaled system, then one refinement step.

@@ -2,10 +2,10 @@
 //
 // A is given row by row with at most `width` nonzeros a row (column −1 marks
 // an unused slot). The solve scales every column to unit weighted norm, hands
-// Aᵀ to CHOLMOD, which factorises AᵀA (fill-reducing ordering: AMD or METIS,
-// whichever CHOLMOD finds better) without the caller forming it, and applies
-// one step of iterative refinement on the least-squares residual to win back
-// the accuracy the normal equations lose.
+// Aᵀ to CHOLMOD, which factorises AᵀA (fill-reducing ordering: AMD for small
+// problems, METIS nested dissection for large ones) without forming it, and
+// applies one step of iterative refinement on the least-squares residual to
+// win back the accuracy the normal equations lose.
 //
 // A must have full column rank: the caller removes gauge freedom and
 // unobserved unknowns first. Columns whose pivot collapses anyway are
@@ -46,6 +46,11 @@ struct LeastSquaresOptions {
   // A column whose pivot², relative to its (unit, after scaling) diagonal,
   // falls below this is reported as dependent.
   double pivot_tolerance = 1e-11;
+  // From this many unknowns on, the fill-reducing ordering is METIS nested
+  // dissection on the graph of column groups (columns with identical row
+  // patterns, such as a device's bias and gain, are one vertex); below it,
+  // CHOLMOD's AMD, which is cheaper and as good on small problems.
+  int64_t nested_dissection_min_columns = 20000;
 };
 
 Result<LeastSquaresSolution> SolveSparseLeastSquares(
