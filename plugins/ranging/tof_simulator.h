@@ -37,8 +37,8 @@ namespace macrocal::ranging {
 // 32-node testbed's table near the paper's (docs/simulation.md).
 struct DeviceVariation {
   double startup_mean_cm = 0.8;  // mean of |B| per device and role
-  double startup_sd_cm = 0.8;     // spread of |B| (truncated at 0)
-  double gain_min = 0.42;         // G uniform in [gain_min, gain_max]
+  double startup_sd_cm = 0.8;    // spread of |B| (truncated at 0)
+  double gain_min = 0.42;        // G uniform in [gain_min, gain_max]
   double gain_max = 0.465;
   double tx_frequency_min_khz = 4.2;
   double tx_frequency_max_khz = 4.5;
@@ -46,8 +46,8 @@ struct DeviceVariation {
   double rx_frequency_max_khz = 4.6;
   double frequency_effect_per_khz = 1.27;  // κ
   double orientation_effect = 0.06;        // ω
-  double detection_lag_sd_cm = 0.08;        // σ of the half-normal ε
-  double detection_lag_relative = 0.21;     // extra σ per cm of true distance
+  double detection_lag_sd_cm = 0.08;       // σ of the half-normal ε
+  double detection_lag_relative = 0.21;    // extra σ per cm of true distance
 };
 
 enum class Layout { kCalamari, kGrid, kRandom };

@@ -41,10 +41,16 @@ void JointFit(benchmark::State& state) {
     benchmark::DoNotOptimize(result->values.raw().data());
   }
   state.counters["observations"] = static_cast<double>(obs.size());
-  state.counters["obs_per_s"] = benchmark::Counter(
-      static_cast<double>(obs.size()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["obs_per_s"] =
+      benchmark::Counter(static_cast<double>(obs.size()),
+                         benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(JointFit)->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(JointFit)
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Arg(100000)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 
