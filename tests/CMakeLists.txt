@@ -8,23 +8,33 @@ set(MACROCAL_SHARED_DATA "${MACROCAL_SHARED_DATA_DEFAULT}" CACHE PATH
     "Folder of the real measured data sets (tests skip when absent)")
 
 # One test executable per source directory under tests/, mirroring the tree.
-function(macrocal_add_test_dir dir)
-  file(GLOB sources CONFIGURE_DEPENDS ${dir}/*_test.cc)
-  if(NOT sources)
-    return()
-  endif()
-  string(REPLACE "/" "_" name "${dir}")
-  add_executable(${name}_tests ${sources})
-  target_compile_options(${name}_tests PRIVATE ${MACROCAL_WARNINGS})
-  target_link_libraries(${name}_tests PRIVATE macrocal::plugins GTest::gtest GTest::gtest_main GTest::gmock)
-  target_compile_definitions(${name}_tests PRIVATE
+# Files named *_slow_test.cc (Monte Carlo, scale) go into a second executable
+# labelled "slow"; apps/scripts/test.sh runs them only with --slow.
+function(macrocal_add_test_exe name labels)
+  add_executable(${name} ${ARGN})
+  target_compile_options(${name} PRIVATE ${MACROCAL_WARNINGS})
+  target_link_libraries(${name} PRIVATE macrocal::plugins GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE
     MACROCAL_SHARED_DATA="${MACROCAL_SHARED_DATA}"
     MACROCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MACROCAL_CLI="$<TARGET_FILE:macrocal>")
-  add_dependencies(${name}_tests macrocal)
-  # Tests named *Slow* or *MonteCarlo* are labelled slow and excluded by default.
-  gtest_discover_tests(${name}_tests DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${name}")
+  add_dependencies(${name} macrocal)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${labels}")
+endfunction()
+
+function(macrocal_add_test_dir dir)
+  file(GLOB sources CONFIGURE_DEPENDS ${dir}/*_test.cc)
+  file(GLOB slow_sources CONFIGURE_DEPENDS ${dir}/*_slow_test.cc)
+  if(slow_sources)
+    list(REMOVE_ITEM sources ${slow_sources})
+  endif()
+  string(REPLACE "/" "_" name "${dir}")
+  if(sources)
+    macrocal_add_test_exe(${name}_tests "${name}" ${sources})
+  endif()
+  if(slow_sources)
+    macrocal_add_test_exe(${name}_slow_tests "${name};slow" ${slow_sources})
+  endif()
 endfunction()
 
 macrocal_add_test_dir(core)
