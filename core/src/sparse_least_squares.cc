@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -16,6 +17,8 @@
 #include <thread>
 #include <tuple>
 #include <utility>
+
+#include "selected_inverse.h"
 
 namespace macrocal {
 namespace {
@@ -361,6 +364,81 @@ std::vector<double> RelativePivots(const cholmod_factor* factor) {
   return pivot;
 }
 
+// Entries of C = D N⁻¹ D, N = L Lᵀ the factorised scaled normal matrix.
+Status ComputeCovariance(const CovarianceRequest& request,
+                         const std::vector<double>& scale,
+                         cholmod_factor* factor, cholmod_common* cc,
+                         CovarianceResult* out) {
+  const Index n = static_cast<Index>(factor->n);
+  if (cc->lnz > request.max_factor_nonzeros) {
+    char why[160];
+    std::snprintf(why, sizeof(why),
+                  "the Cholesky factor has %.3g entries (limit %.3g)", cc->lnz,
+                  request.max_factor_nonzeros);
+    out->skipped_because = why;
+    return Status::Ok();
+  }
+  // Products C·b first, with the factor as it is.
+  if (!request.products.empty()) {
+    const size_t k = request.products.size();
+    cholmod_dense* b = cholmod_l_zeros(static_cast<size_t>(n), k, CHOLMOD_REAL,
+                                       cc);
+    if (b == nullptr) return Status(StatusCode::kNumerical, "out of memory");
+    double* bx = static_cast<double*>(b->x);
+    for (size_t c = 0; c < k; ++c) {
+      for (const auto& [j, v] : request.products[c]) {
+        bx[c * static_cast<size_t>(n) + static_cast<size_t>(j)] += v * scale[j];
+      }
+    }
+    cholmod_dense* y = cholmod_l_solve(CHOLMOD_A, factor, b, cc);
+    cholmod_l_free_dense(&b, cc);
+    if (y == nullptr) return Status(StatusCode::kNumerical, "CHOLMOD solve failed");
+    const double* yx = static_cast<const double*>(y->x);
+    out->product.assign(k, std::vector<double>(static_cast<size_t>(n)));
+    for (size_t c = 0; c < k; ++c) {
+      for (Index j = 0; j < n; ++j) {
+        out->product[c][j] = yx[c * static_cast<size_t>(n) + j] * scale[j];
+      }
+    }
+    cholmod_l_free_dense(&y, cc);
+  }
+  if (!cholmod_l_change_factor(CHOLMOD_REAL, /*to_ll=*/1, /*to_super=*/0,
+                               /*to_packed=*/1, /*to_monotonic=*/1, factor,
+                               cc)) {
+    return Status(StatusCode::kNumerical,
+                  "CHOLMOD could not convert the factor (out of memory?)");
+  }
+  std::vector<double> z;
+  if (!SelectedInverse(*factor, &z)) {
+    out->skipped_because =
+        "internal: the factor's pattern is not closed under elimination";
+    return Status::Ok();
+  }
+  const Index* perm = static_cast<const Index*>(factor->Perm);
+  std::vector<Index> where(static_cast<size_t>(n));
+  for (Index k = 0; k < n; ++k) where[perm[k]] = k;
+  out->variance.resize(static_cast<size_t>(n));
+  for (Index j = 0; j < n; ++j) {
+    out->variance[j] =
+        SelectedEntry(*factor, z, where[j], where[j]) * scale[j] * scale[j];
+  }
+  out->block.clear();
+  for (const auto& block : request.blocks) {
+    const size_t size = block.size();
+    std::vector<double> c(size * size);
+    for (size_t a = 0; a < size; ++a) {
+      for (size_t b = 0; b < size; ++b) {
+        const int32_t ja = block[a], jb = block[b];
+        c[a * size + b] = SelectedEntry(*factor, z, where[ja], where[jb]) *
+                          scale[ja] * scale[jb];
+      }
+    }
+    out->block.push_back(std::move(c));
+  }
+  out->computed = true;
+  return Status::Ok();
+}
+
 }  // namespace
 
 std::vector<double> ColumnNorms(const SparseRows& rows) {
@@ -410,11 +488,26 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   CholmodSession session;
   cholmod_common* cc = session.get();
 
-  // M = (A D)ᵀ √W, an n × m matrix whose column i is row i of A.
+  // M = (A D)ᵀ √W, an n × m matrix whose column i is row i of A. For a
+  // covariance request, every block adds a column of explicit zeros: it
+  // changes no value of M Mᵀ but puts the block into the factor's pattern,
+  // where the selected inversion computes it.
+  std::vector<std::vector<Index>> block_columns;
+  if (options.covariance != nullptr) {
+    for (const auto& block : options.covariance->blocks) {
+      std::vector<Index> cols(block.begin(), block.end());
+      std::sort(cols.begin(), cols.end());
+      cols.erase(std::unique(cols.begin(), cols.end()), cols.end());
+      if (cols.size() >= 2) block_columns.push_back(std::move(cols));
+    }
+  }
   Index nnz = 0;
   for (Index i = 0; i < m * width; ++i) nnz += rows.column[i] >= 0;
+  for (const auto& cols : block_columns) nnz += static_cast<Index>(cols.size());
+  const Index extra = static_cast<Index>(block_columns.size());
   cholmod_sparse* mt = cholmod_l_allocate_sparse(
-      static_cast<size_t>(n), static_cast<size_t>(m), static_cast<size_t>(nnz),
+      static_cast<size_t>(n), static_cast<size_t>(m + extra),
+      static_cast<size_t>(nnz),
       /*sorted=*/1, /*packed=*/1, /*stype=*/0, CHOLMOD_REAL, cc);
   if (mt == nullptr) {
     return Status(StatusCode::kNumerical,
@@ -450,7 +543,15 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
         ++at;
       }
     }
-    p[m] = at;
+    for (Index b = 0; b < extra; ++b) {
+      p[m + b] = at;
+      for (Index c : block_columns[b]) {
+        ri[at] = c;
+        x[at] = 0.0;
+        ++at;
+      }
+    }
+    p[m + extra] = at;
   }
   auto free_sparse = [cc](cholmod_sparse* s) { cholmod_l_free_sparse(&s, cc); };
   std::unique_ptr<cholmod_sparse, decltype(free_sparse)> mt_owner(mt,
@@ -569,6 +670,15 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   solution.weighted_rss = rss;
   solution.solve_seconds = seconds_since(t0);
   for (Index j = 0; j < n; ++j) solution.x[j] = y[j] * scale[j];
+  if (options.covariance != nullptr) {
+    t0 = Clock::now();
+    if (Status s = ComputeCovariance(*options.covariance, scale, factor, cc,
+                                     &solution.covariance);
+        !s.ok()) {
+      return s;
+    }
+    solution.covariance.seconds = seconds_since(t0);
+  }
   return solution;
 }
 

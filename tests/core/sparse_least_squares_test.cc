@@ -485,3 +485,124 @@ TEST(SparseLeastSquares, LargeGridResidualIsOrthogonalToTheColumns) {
 
 }  // namespace
 }  // namespace macrocal
+
+namespace macrocal {
+namespace {
+
+// (AᵀWA)⁻¹ by a dense LDLᵀ, for the covariance checks.
+DenseMatrix DenseCofactor(const SparseRows& rows) {
+  Eigen::MatrixXd a = Dense(rows).cast<double>();
+  for (int64_t i = 0; i < rows.num_rows; ++i) {
+    a.row(i) *= std::sqrt(WeightOf(rows, i));
+  }
+  const Eigen::MatrixXd normal = a.transpose() * a;
+  const Eigen::MatrixXd inverse = normal.ldlt().solve(
+      Eigen::MatrixXd::Identity(rows.num_columns, rows.num_columns));
+  return inverse.cast<long double>();
+}
+
+void ExpectCovarianceMatchesDense(const SparseRows& rows, double tolerance,
+                                  const char* backend) {
+  CovarianceRequest request;
+  std::mt19937_64 rng(5);
+  std::uniform_int_distribution<int32_t> column(0, rows.num_columns - 1);
+  for (int b = 0; b < 6; ++b) {
+    request.blocks.push_back({column(rng), column(rng), column(rng)});
+  }
+  request.products.push_back({{0, 1.0}, {rows.num_columns - 1, -2.0}});
+  request.products.push_back({{column(rng), 0.5}});
+  LeastSquaresOptions options;
+  options.covariance = &request;
+  Result<LeastSquaresSolution> s = SolveSparseLeastSquares(rows, options);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ASSERT_THAT(s->dependent, IsEmpty());
+  EXPECT_THAT(s->backend, HasSubstr(backend));
+  const CovarianceResult& c = s->covariance;
+  ASSERT_TRUE(c.computed) << c.skipped_because;
+  const DenseMatrix ref = DenseCofactor(rows);
+  const double top = static_cast<double>(ref.diagonal().maxCoeff());
+  for (int32_t j = 0; j < rows.num_columns; ++j) {
+    EXPECT_NEAR(c.variance[j], static_cast<double>(ref(j, j)),
+                tolerance * top)
+        << "variance of column " << j;
+  }
+  ASSERT_EQ(c.block.size(), request.blocks.size());
+  for (size_t b = 0; b < request.blocks.size(); ++b) {
+    const auto& cols = request.blocks[b];
+    for (size_t i = 0; i < cols.size(); ++i) {
+      for (size_t k = 0; k < cols.size(); ++k) {
+        EXPECT_NEAR(c.block[b][i * cols.size() + k],
+                    static_cast<double>(ref(cols[i], cols[k])),
+                    tolerance * top)
+            << "block " << b << " entry " << i << "," << k;
+      }
+    }
+  }
+  ASSERT_EQ(c.product.size(), request.products.size());
+  for (size_t p = 0; p < request.products.size(); ++p) {
+    DenseVector v = DenseVector::Zero(rows.num_columns);
+    for (const auto& [j, x] : request.products[p]) v(j) += x;
+    const DenseVector expected = ref * v;
+    for (int32_t j = 0; j < rows.num_columns; ++j) {
+      EXPECT_NEAR(c.product[p][j], static_cast<double>(expected(j)),
+                  tolerance * top * 3);
+    }
+  }
+}
+
+TEST(SparseLeastSquaresCovariance, MatchesDenseInverseOnSmallProblems) {
+  for (int32_t n : {1, 3, 8, 21, 60}) {
+    for (uint64_t seed = 1; seed <= 2; ++seed) {
+      SCOPED_TRACE("n=" + std::to_string(n) + " seed=" + std::to_string(seed));
+      ExpectCovarianceMatchesDense(RandomProblem(n, 3, seed), 1e-9, "CHOLMOD");
+    }
+  }
+}
+
+TEST(SparseLeastSquaresCovariance, MatchesDenseInverseOnASupernodalFactor) {
+  // 300 unknowns in rows of 30: dense enough for CHOLMOD's supernodal path.
+  SparseRows rows;
+  rows.num_columns = 300;
+  rows.width = 30;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int i = 0; i < 900; ++i) {
+    std::vector<int32_t> cols(30);
+    std::vector<double> vals(30);
+    for (int k = 0; k < 30; ++k) {
+      cols[k] = (i + 7 * k) % 300;
+      vals[k] = normal(rng);
+    }
+    AddRow(&rows, cols, vals, normal(rng), 1.0 + (i % 3));
+  }
+  ExpectCovarianceMatchesDense(rows, 1e-9, "supernodal");
+}
+
+TEST(SparseLeastSquaresCovariance, SkipsWithAReasonAboveTheSizeLimit) {
+  CovarianceRequest request;
+  request.max_factor_nonzeros = 1;
+  LeastSquaresOptions options;
+  options.covariance = &request;
+  Result<LeastSquaresSolution> s =
+      SolveSparseLeastSquares(RandomProblem(20, 3, 9), options);
+  ASSERT_TRUE(s.ok());
+  EXPECT_FALSE(s->covariance.computed);
+  EXPECT_THAT(s->covariance.skipped_because, HasSubstr("limit"));
+}
+
+TEST(SparseLeastSquaresCovariance, BlocksDoNotChangeTheSolution) {
+  const SparseRows rows = RandomProblem(40, 3, 12);
+  Result<LeastSquaresSolution> plain = SolveSparseLeastSquares(rows);
+  CovarianceRequest request;
+  for (int32_t j = 0; j + 3 < 40; j += 4) request.blocks.push_back({j, j + 3});
+  LeastSquaresOptions options;
+  options.covariance = &request;
+  Result<LeastSquaresSolution> with = SolveSparseLeastSquares(rows, options);
+  ASSERT_TRUE(plain.ok() && with.ok());
+  for (int32_t j = 0; j < 40; ++j) {
+    EXPECT_NEAR(plain->x[j], with->x[j], 1e-12 * (1 + std::abs(plain->x[j])));
+  }
+}
+
+}  // namespace
+}  // namespace macrocal

@@ -7,6 +7,13 @@
 // applies one step of iterative refinement on the least-squares residual to
 // win back the accuracy the normal equations lose.
 //
+// Covariance. On request the solve also returns entries of the cofactor
+// matrix C = (AᵀWA)⁻¹ (the covariance of x when the weights are inverse
+// variances): its diagonal, the full blocks over given sets of columns, and
+// products C·b for given vectors. The entries come from a selected inversion
+// of the Cholesky factor on its own pattern (every requested block is added
+// to the pattern beforehand), so no dense inverse is ever formed.
+//
 // A must have full column rank: the caller removes gauge freedom and
 // unobserved unknowns first. Columns whose pivot collapses anyway are
 // reported as `dependent` (indices into x) instead of returning garbage.
@@ -15,6 +22,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "macrocal/status.h"
@@ -31,6 +39,27 @@ struct SparseRows {
   std::vector<double> weight;   // num_rows, or empty for unit weights
 };
 
+struct CovarianceRequest {
+  // Sets of columns whose mutual entries of C are wanted (e.g. the unknowns
+  // of one device). The diagonal of C is always returned.
+  std::vector<std::vector<int32_t>> blocks;
+  // Vectors b (sparse: column, value) for which C·b is wanted.
+  std::vector<std::vector<std::pair<int32_t, double>>> products;
+  // Skip (and say so) when the Cholesky factor has more entries than this:
+  // the selected inversion costs about as much as the factorisation but runs
+  // without BLAS.
+  double max_factor_nonzeros = 3e7;
+};
+
+struct CovarianceResult {
+  bool computed = false;
+  std::string skipped_because;       // when not computed
+  std::vector<double> variance;      // C_jj, one per column
+  std::vector<std::vector<double>> block;  // row-major |block|², per block
+  std::vector<std::vector<double>> product;  // C·b, dense, per product
+  double seconds = 0;
+};
+
 struct LeastSquaresSolution {
   std::vector<double> x;
   std::vector<int32_t> dependent;  // columns found linearly dependent
@@ -40,6 +69,7 @@ struct LeastSquaresSolution {
   double factor_seconds = 0;       // numeric factorisation of AᵀA
   double solve_seconds = 0;        // triangular solves and refinement
   double factor_nonzeros = 0;      // entries of the Cholesky factor
+  CovarianceResult covariance;     // when requested
 };
 
 struct LeastSquaresOptions {
@@ -51,6 +81,8 @@ struct LeastSquaresOptions {
   // patterns, such as a device's bias and gain, are one vertex); below it,
   // CHOLMOD's AMD, which is cheaper and as good on small problems.
   int64_t nested_dissection_min_columns = 20000;
+  // Non-null: also compute entries of (AᵀWA)⁻¹ (see above).
+  const CovarianceRequest* covariance = nullptr;
 };
 
 Result<LeastSquaresSolution> SolveSparseLeastSquares(
