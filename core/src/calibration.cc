@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -109,13 +110,15 @@ class StageSolver {
  public:
   StageSolver(const Model& model, const PairObservations& observations,
               const DesignRows& rows, const CalibrationOptions& options,
-              ParameterValues* values, std::vector<std::string>* notes)
+              ParameterValues* values, std::vector<std::string>* notes,
+              ParameterUncertainty* uncertainty)
       : model_(model),
         obs_(observations),
         rows_(rows),
         options_(options),
         values_(*values),
         notes_(*notes),
+        uncertainty_(*uncertainty),
         specs_(model.parameters()),
         num_slots_(model.num_parameters()),
         num_devices_(observations.devices.size()),
@@ -128,6 +131,15 @@ class StageSolver {
   void BuildRows(const Stage& stage);
   void AnalyseLocalIdentifiability();
   Status ApplyGauge(std::vector<ComponentGauge>* gauge);
+  // The covariance request for the solve: one block per device, and for the
+  // sum-to-zero gauge one product per direction index.
+  CovarianceRequest UncertaintyRequest(const std::vector<int32_t>& compact,
+                                       std::vector<int32_t>* device_block) const;
+  void StoreUncertainty(const CovarianceResult& cofactor,
+                        const CovarianceRequest& request,
+                        const std::vector<int32_t>& device_block,
+                        const std::vector<int32_t>& compact,
+                        const FitStatistics& statistics);
   std::string UnknownName(int32_t u) const;
   std::string DeviceOf(int32_t u) const;
   double CurrentValue(int32_t u) const {
@@ -155,6 +167,7 @@ class StageSolver {
   const CalibrationOptions& options_;
   ParameterValues& values_;
   std::vector<std::string>& notes_;
+  ParameterUncertainty& uncertainty_;
   const std::vector<ParameterSpec>& specs_;
   const int num_slots_;
   const int32_t num_devices_;
@@ -688,7 +701,17 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       }
     }
   }
-  Result<LeastSquaresSolution> solved = SolveSparseLeastSquares(reduced);
+  const bool want_uncertainty =
+      options_.uncertainty != UncertaintyMode::kOff;
+  std::vector<int32_t> device_block;
+  const CovarianceRequest request =
+      want_uncertainty ? UncertaintyRequest(compact, &device_block)
+                       : CovarianceRequest();
+  LeastSquaresOptions solve_options;
+  const bool robust_loss = options_.loss != Loss::kSquared;
+  if (want_uncertainty && !robust_loss) solve_options.covariance = &request;
+  Result<LeastSquaresSolution> solved =
+      SolveSparseLeastSquares(reduced, solve_options);
   if (!solved.ok()) return solved.status();
   // Robust loss: iteratively reweighted least squares on the same system.
   std::vector<double> robust(reduced.num_rows, 1.0);
@@ -742,6 +765,14 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
         irls_converged = true;
         break;
       }
+    }
+    if (want_uncertainty && solved->dependent.empty()) {
+      // The covariance at the final weights (one more solve).
+      solve_options.covariance = &request;
+      Result<LeastSquaresSolution> last =
+          SolveSparseLeastSquares(reduced, solve_options);
+      if (!last.ok()) return last.status();
+      solved = std::move(last);
     }
     if (!irls_converged && solved->dependent.empty() && robust_scale > 0) {
       notes_.push_back(std::string("robust loss ") + ToString(options_.loss) +
@@ -877,7 +908,173 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
                 solved->analyse_seconds, solved->factor_seconds,
                 solved->factor_nonzeros, solved->solve_seconds);
   st.backend = solved->backend + timing;
+  if (want_uncertainty) {
+    StoreUncertainty(solved->covariance, request, device_block, compact, st);
+  }
   return outcome;
+}
+
+CovarianceRequest StageSolver::UncertaintyRequest(
+    const std::vector<int32_t>& compact,
+    std::vector<int32_t>* device_block) const {
+  CovarianceRequest request;
+  if (options_.uncertainty == UncertaintyMode::kOn) {
+    request.max_factor_nonzeros = std::numeric_limits<double>::infinity();
+  }
+  device_block->assign(num_devices_, -1);
+  std::map<std::vector<int32_t>, int32_t> shared_blocks;
+  std::vector<int32_t> cols;
+  for (int32_t d = 0; d < num_devices_; ++d) {
+    cols.clear();
+    bool has_shared = false;
+    for (int s = 0; s < num_slots_; ++s) {
+      const int32_t u = mapping_.unknown(d, s);
+      if (u < 0 || compact[u] < 0) continue;
+      cols.push_back(compact[u]);
+      has_shared |= mapping_.owner(u) < 0;
+    }
+    std::sort(cols.begin(), cols.end());
+    cols.erase(std::unique(cols.begin(), cols.end()), cols.end());
+    if (cols.empty()) continue;
+    if (has_shared) {
+      auto [it, inserted] = shared_blocks.emplace(
+          cols, static_cast<int32_t>(request.blocks.size()));
+      if (inserted) request.blocks.push_back(cols);
+      (*device_block)[d] = it->second;
+    } else {
+      (*device_block)[d] = static_cast<int32_t>(request.blocks.size());
+      request.blocks.push_back(cols);
+    }
+  }
+  if (options_.gauge == GaugePolicy::kSumToZero) {
+    for (const auto& dirs : component_directions_) {
+      for (size_t a = 0; a < dirs.size(); ++a) {
+        if (request.products.size() <= a) request.products.emplace_back();
+        for (const auto& [u, x] : dirs[a]) {
+          if (compact[u] >= 0) request.products[a].emplace_back(compact[u], x);
+        }
+      }
+    }
+  }
+  return request;
+}
+
+// The covariance of the reported values. Reference gauge: s²·C on the
+// estimated unknowns, zero for pinned ones. Sum-to-zero: the reported
+// values are x − V G⁻¹ Wᵀ x (V: the component's directions over the
+// unknowns it shifts, W: over the estimated ones, G = VᵀV as in the shift),
+// whose covariance is s²·(C − V G⁻¹ Yᵀ − Y G⁻¹ Vᵀ + V G⁻¹ WᵀY G⁻¹ Vᵀ) with
+// Y = C W, entry by entry for the pairs reported.
+void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
+                                   const CovarianceRequest& request,
+                                   const std::vector<int32_t>& device_block,
+                                   const std::vector<int32_t>& compact,
+                                   const FitStatistics& statistics) {
+  if (!cofactor.computed) {
+    uncertainty_.skipped_because = cofactor.skipped_because;
+    return;
+  }
+  double s2 = 1.0;
+  if (options_.weights_are_inverse_variances) {
+    uncertainty_.scale = "a priori: the weights are inverse variances";
+  } else if (statistics.degrees_of_freedom > 0) {
+    s2 = statistics.reduced_chi2;
+    uncertainty_.scale = "a posteriori: scaled by chi2/dof = " +
+                         FormatNumber(statistics.reduced_chi2);
+  } else {
+    uncertainty_.skipped_because =
+        "no degrees of freedom left to estimate the noise level";
+    return;
+  }
+  uncertainty_.available = true;
+  const int32_t n = mapping_.num_unknowns();
+  const bool projected = options_.gauge == GaugePolicy::kSumToZero;
+  // Per component: directions as dense columns over unknowns, G⁻¹ and WᵀY.
+  std::vector<int32_t> component_of(n, -1);
+  const size_t k_max = request.products.size();
+  std::vector<std::vector<double>> direction(k_max);
+  std::vector<Eigen::MatrixXd> g_inverse(component_unknowns_.size());
+  std::vector<Eigen::MatrixXd> wty(component_unknowns_.size());
+  if (projected) {
+    for (auto& dense : direction) dense.assign(n, 0.0);
+    for (size_t c = 0; c < component_unknowns_.size(); ++c) {
+      const auto& dirs = component_directions_[c];
+      if (dirs.empty()) continue;
+      const int k = static_cast<int>(dirs.size());
+      for (int32_t u : component_unknowns_[c]) {
+        component_of[u] = static_cast<int32_t>(c);
+      }
+      for (int a = 0; a < k; ++a) {
+        for (const auto& [u, x] : dirs[a]) direction[a][u] = x;
+      }
+      Eigen::MatrixXd gram(k, k), w_y = Eigen::MatrixXd::Zero(k, k);
+      for (int a = 0; a < k; ++a) {
+        for (int b = 0; b < k; ++b) gram(a, b) = Dot(dirs[b], direction[a]);
+      }
+      for (int32_t u : component_unknowns_[c]) {
+        if (compact[u] < 0) continue;
+        for (int a = 0; a < k; ++a) {
+          for (int b = 0; b < k; ++b) {
+            w_y(a, b) += direction[a][u] * cofactor.product[b][compact[u]];
+          }
+        }
+      }
+      g_inverse[c] = gram.inverse();
+      wty[c] = w_y;
+    }
+  }
+  auto shifted = [&](int32_t u) {
+    return removal_[u] == Removal::kNone || removal_[u] == Removal::kPinned;
+  };
+  // C between two unknowns of device d (both estimated or pinned).
+  auto base = [&](int32_t d, int32_t u, int32_t v) {
+    const int32_t ju = compact[u], jv = compact[v];
+    if (ju < 0 || jv < 0) return 0.0;
+    if (ju == jv) return cofactor.variance[ju];
+    const int32_t b = device_block[d];
+    if (b < 0) return std::numeric_limits<double>::quiet_NaN();
+    const auto& cols = request.blocks[b];
+    const auto pu = std::lower_bound(cols.begin(), cols.end(), ju);
+    const auto pv = std::lower_bound(cols.begin(), cols.end(), jv);
+    return cofactor.block[b][(pu - cols.begin()) * cols.size() +
+                             (pv - cols.begin())];
+  };
+  auto covariance = [&](int32_t d, int32_t u, int32_t v) {
+    double c = base(d, u, v);
+    const int32_t comp = projected ? component_of[u] : -1;
+    if (comp >= 0 && component_of[v] == comp) {
+      const int k = static_cast<int>(component_directions_[comp].size());
+      Eigen::VectorXd vu(k), vv(k), yu(k), yv(k);
+      for (int a = 0; a < k; ++a) {
+        vu(a) = direction[a][u];
+        vv(a) = direction[a][v];
+        yu(a) = compact[u] >= 0 ? cofactor.product[a][compact[u]] : 0.0;
+        yv(a) = compact[v] >= 0 ? cofactor.product[a][compact[v]] : 0.0;
+      }
+      const Eigen::MatrixXd& gi = g_inverse[comp];
+      c += -vu.dot(gi * yv) - yu.dot(gi * vv) +
+           vu.dot(gi * wty[comp] * gi * vv);
+    }
+    return s2 * c;
+  };
+  const int slots = num_slots_;
+  for (int32_t d = 0; d < num_devices_; ++d) {
+    for (int a = 0; a < slots; ++a) {
+      const int32_t u = mapping_.unknown(d, a);
+      if (u < 0 || !shifted(u)) continue;
+      for (int b = 0; b < slots; ++b) {
+        const int32_t v = mapping_.unknown(d, b);
+        if (v < 0 || !shifted(v)) continue;
+        const double c = covariance(d, u, v);
+        uncertainty_.covariance[(static_cast<size_t>(d) * slots + a) * slots +
+                                b] = c;
+        if (a == b) {
+          uncertainty_.sigma[static_cast<size_t>(d) * slots + a] =
+              std::sqrt(std::max(c, 0.0));
+        }
+      }
+    }
+  }
 }
 
 int32_t MostObserved(const PairObservations& obs, int role,
@@ -1091,9 +1288,24 @@ Result<CalibrationResult> Calibrate(const Model& model,
     }
   }
 
+  if (options.uncertainty != UncertaintyMode::kOff) {
+    ParameterUncertainty& u = result.uncertainty;
+    const size_t cells =
+        static_cast<size_t>(observations.devices.size()) * specs.size();
+    u.num_slots = static_cast<int>(specs.size());
+    u.sigma.assign(cells, std::numeric_limits<double>::quiet_NaN());
+    u.covariance.assign(cells * specs.size(),
+                        std::numeric_limits<double>::quiet_NaN());
+    if (stages.size() > 1 || options.method == Method::kMean) {
+      result.notes.push_back(
+          std::string("uncertainty: the ") + ToString(options.method) +
+          " method's standard errors are conditional on the parameters it "
+          "holds at their defaults or took from an earlier stage");
+    }
+  }
   for (const Stage& stage : stages) {
     StageSolver solver(model, observations, rows, options, &result.values,
-                       &result.notes);
+                       &result.notes, &result.uncertainty);
     Result<StageOutcome> outcome = solver.Solve(stage);
     if (!outcome.ok()) return outcome.status();
     result.stages.push_back(stage.description);

@@ -1,3 +1,4 @@
+#include <limits>
 #include <string>
 
 #include "macrocal/calibration.h"
@@ -48,6 +49,33 @@ Result<GaugePolicy> ParseGaugePolicy(std::string_view name) {
   if (name == "sum-to-zero") return GaugePolicy::kSumToZero;
   return InvalidArgument("unknown gauge '" + std::string(name) +
                          "' (choose reference or sum-to-zero)");
+}
+
+const char* ToString(UncertaintyMode mode) {
+  switch (mode) {
+    case UncertaintyMode::kAuto:
+      return "auto";
+    case UncertaintyMode::kOn:
+      return "on";
+    case UncertaintyMode::kOff:
+      return "off";
+  }
+  return "?";
+}
+
+Result<UncertaintyMode> ParseUncertaintyMode(std::string_view name) {
+  for (UncertaintyMode m : {UncertaintyMode::kAuto, UncertaintyMode::kOn,
+                            UncertaintyMode::kOff}) {
+    if (name == ToString(m)) return m;
+  }
+  return InvalidArgument("unknown uncertainty mode '" + std::string(name) +
+                         "' (auto, on, off)");
+}
+
+double ParameterUncertainty::Correlation(int32_t device, int a, int b) const {
+  const double sa = Sigma(device, a), sb = Sigma(device, b);
+  if (!(sa > 0) || !(sb > 0)) return std::numeric_limits<double>::quiet_NaN();
+  return Covariance(device, a, b) / (sa * sb);
 }
 
 int Model::SlotIndex(const std::string& parameter_name) const {

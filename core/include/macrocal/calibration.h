@@ -48,6 +48,12 @@ Result<Method> ParseMethod(std::string_view name);
 std::vector<Method> AllMethods();
 
 enum class GaugePolicy { kReference, kSumToZero };
+
+// Standard errors and covariances: kAuto computes them unless the Cholesky
+// factor is very large (then a note says so), kOn always, kOff never.
+enum class UncertaintyMode { kAuto, kOn, kOff };
+const char* ToString(UncertaintyMode mode);
+Result<UncertaintyMode> ParseUncertaintyMode(std::string_view name);
 const char* ToString(GaugePolicy policy);
 Result<GaugePolicy> ParseGaugePolicy(std::string_view name);
 
@@ -64,6 +70,37 @@ struct CalibrationOptions {
   Loss loss = Loss::kSquared;
   double loss_tuning = 0;  // 0: the loss's default constant
   int max_irls_iterations = 50;
+  UncertaintyMode uncertainty = UncertaintyMode::kAuto;
+  // True: the weights are inverse variances and the covariance is the
+  // cofactor (AᵀWA)⁻¹ itself (a priori). False (default): it is scaled by
+  // χ²/dof, the noise level the residuals show (a posteriori).
+  bool weights_are_inverse_variances = false;
+};
+
+// The uncertainty of the estimated parameters in the gauge in force:
+// σ of every parameter and the covariance between the parameters of the same
+// device (NaN where not available: not estimated, held, unidentified). For
+// the reference gauge the pinned parameters have σ = 0; for sum-to-zero the
+// covariance is that of the projected estimate. Role-wise methods
+// (iterative, mean) give σ conditional on the earlier stages and the fixed
+// defaults.
+struct ParameterUncertainty {
+  bool available = false;
+  std::string scale;            // how σ² was fixed, e.g. "χ²/dof = 1.3"
+  std::string skipped_because;  // when not available
+  int num_slots = 0;
+  std::vector<double> sigma;       // device × slot
+  std::vector<double> covariance;  // device × slot × slot
+  double Sigma(int32_t device, int slot) const {
+    return sigma[static_cast<size_t>(device) * num_slots + slot];
+  }
+  double Covariance(int32_t device, int a, int b) const {
+    return covariance[(static_cast<size_t>(device) * num_slots + a) *
+                          num_slots +
+                      b];
+  }
+  // Covariance / (σ_a σ_b); NaN when either σ is 0 or unavailable.
+  double Correlation(int32_t device, int a, int b) const;
 };
 
 struct ComponentGauge {
@@ -106,6 +143,7 @@ struct CalibrationResult {
   // for observations that stage did not use.
   std::vector<double> residual;
   std::vector<double> robust_weight;
+  ParameterUncertainty uncertainty;
 };
 
 Result<CalibrationResult> Calibrate(const Model& model,
