@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "cli_common.h"
+#include "constraint_flags.h"
 #include "commands.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/calibration.h"
@@ -26,6 +27,7 @@ struct FitArgs {
   std::string loss = "squared";
   double loss_tuning = 0;
   std::string residuals;
+  ConstraintFlags constraints;
 };
 
 std::string TextReport(const Model& model, const PairObservations& obs,
@@ -41,12 +43,20 @@ std::string TextReport(const Model& model, const PairObservations& obs,
   out << "\n";
   for (const ComponentGauge& g : r.gauge) {
     out << "  component " << g.component << " (" << g.num_devices
-        << " devices):";
+        << " devices): rank " << g.rank << " of " << g.unknowns
+        << " unknowns";
+    if (g.held > 0) out << ", " << g.held << " held";
+    if (g.unidentified > 0) out << ", " << g.unidentified << " unidentified";
+    out << ";";
+    if (g.directions.empty()) out << " no gauge freedom left";
     for (const auto& d : g.directions) out << " [" << d << "]";
     if (!g.pinned.empty()) {
       out << " fixed by";
       for (const auto& p : g.pinned) out << " " << p;
+    } else if (!g.directions.empty()) {
+      out << " fixed by " << ToString(r.gauge_policy);
     }
+    for (const auto& d : g.determined) out << "; " << d;
     out << "\n";
   }
   char line[256];
@@ -73,6 +83,13 @@ std::string TextReport(const Model& model, const PairObservations& obs,
     out << line;
   }
   if (!st.backend.empty()) out << "solver: " << st.backend << "\n";
+  if (r.uncertainty.available) {
+    out << "uncertainty: value ± one standard error, " << r.uncertainty.scale
+        << "\n";
+  } else if (!r.uncertainty.skipped_because.empty()) {
+    out << "uncertainty: not computed: " << r.uncertainty.skipped_because
+        << " (--uncertainty on forces it)\n";
+  }
   for (const std::string& note : r.notes) out << "note: " << note << "\n";
   out << "\ndevice";
   for (const auto& s : specs) out << "\t" << s.name << " [" << s.unit << "]";
@@ -89,6 +106,12 @@ std::string TextReport(const Model& model, const PairObservations& obs,
       }
       std::snprintf(line, sizeof(line), "%.6g", r.values.value(d, slot));
       out << line;
+      const double sigma =
+          r.uncertainty.available ? r.uncertainty.Sigma(d, slot) : NAN;
+      if (sigma > 0) {
+        std::snprintf(line, sizeof(line), " ± %.2g", sigma);
+        out << line;
+      }
       if (status != ParameterStatus::kEstimated)
         out << " (" << ToString(status) << ")";
     }
@@ -136,6 +159,9 @@ int RunFit(const FitArgs& args) {
   copt.reference_receiver = args.reference_receiver;
   copt.loss = *loss;
   copt.loss_tuning = args.loss_tuning;
+  if (Status s = args.constraints.Apply(**model, obs, &copt); !s.ok()) {
+    return Fail(cmd, s);
+  }
   Result<CalibrationResult> result = Calibrate(**model, obs, copt);
   if (!result.ok()) return Fail(cmd, result.status());
   std::string content;
@@ -218,6 +244,7 @@ void AddFitCommand(CLI::App& app, Action* run) {
   cmd->add_option("--residuals", args->residuals,
                   "also write every input row with its residual and robust "
                   "weight (CSV)");
+  args->constraints.Add(cmd);
   cmd->callback([args, run] { *run = [args] { return RunFit(*args); }; });
 }
 

@@ -52,6 +52,14 @@ struct StageOutcome {
 
 enum class Removal : uint8_t { kNone, kUnidentified, kHeld, kPinned };
 
+// Holds and priors resolved to (device, slot) keys = device · slots + slot.
+struct UserConstraints {
+  std::vector<uint8_t> held;          // per key
+  std::vector<double> prior_mean;     // per key, NaN: no prior
+  std::vector<double> prior_weight;   // per key: 1/σ²
+  bool any_prior = false;
+};
+
 // A direction over unknowns, sparse.
 using SparseVector = std::vector<std::pair<int32_t, double>>;
 
@@ -111,7 +119,7 @@ class StageSolver {
   StageSolver(const Model& model, const PairObservations& observations,
               const DesignRows& rows, const CalibrationOptions& options,
               ParameterValues* values, std::vector<std::string>* notes,
-              ParameterUncertainty* uncertainty)
+              ParameterUncertainty* uncertainty, const UserConstraints& user)
       : model_(model),
         obs_(observations),
         rows_(rows),
@@ -119,6 +127,7 @@ class StageSolver {
         values_(*values),
         notes_(*notes),
         uncertainty_(*uncertainty),
+        user_(user),
         specs_(model.parameters()),
         num_slots_(model.num_parameters()),
         num_devices_(observations.devices.size()),
@@ -130,6 +139,13 @@ class StageSolver {
   void BuildMapping(const Stage& stage);
   void BuildRows(const Stage& stage);
   void AnalyseLocalIdentifiability();
+  // A device that never plays a role (a transmitter nobody hears) cannot
+  // have that role's parameters determined: one note per role.
+  void NoteRolesNeverPlayed(const Stage& stage);
+  // The directions behind a rank deficiency, in parameter terms.
+  std::string DescribeNullDirections(const SparseRows& reduced,
+                                     const std::vector<int32_t>& dependent,
+                                     const std::vector<int32_t>& expand) const;
   Status ApplyGauge(std::vector<ComponentGauge>* gauge);
   // The covariance request for the solve: one block per device, and for the
   // sum-to-zero gauge one product per direction index.
@@ -168,13 +184,16 @@ class StageSolver {
   ParameterValues& values_;
   std::vector<std::string>& notes_;
   ParameterUncertainty& uncertainty_;
+  const UserConstraints& user_;
   const std::vector<ParameterSpec>& specs_;
   const int num_slots_;
   const int32_t num_devices_;
 
   ParameterMapping mapping_;
   SparseRows system_;              // over all unknowns of the mapping
-  std::vector<int64_t> row_of_;    // system row -> observation row
+  std::vector<int64_t> row_of_;    // system row -> observation row (−1: prior)
+  int64_t observation_rows_ = 0;   // system rows from observations (first)
+  std::vector<uint8_t> has_prior_;  // per unknown
   std::vector<uint8_t> row_used_;  // per observation row
   std::vector<double> norm_;       // weighted column norms
   std::vector<Removal> removal_;
@@ -236,6 +255,15 @@ void StageSolver::BuildMapping(const Stage& stage) {
   for (int32_t d : stage.fixed_devices) {
     for (int s = 0; s < num_slots_; ++s) mapping_.Fix(d, s, FixReason::kMethod);
   }
+  if (!user_.held.empty()) {
+    for (int32_t d = 0; d < num_devices_; ++d) {
+      for (int s = 0; s < num_slots_; ++s) {
+        if (user_.held[static_cast<size_t>(d) * num_slots_ + s]) {
+          mapping_.Fix(d, s, FixReason::kModel);
+        }
+      }
+    }
+  }
   mapping_.Finalize();
 }
 
@@ -277,6 +305,29 @@ void StageSolver::BuildRows(const Stage& stage) {
     system_.value.insert(system_.value.end(), vals.begin(), vals.end());
     system_.rhs.push_back(rhs);
     if (weighted) system_.weight.push_back(obs_.weight[i]);
+  }
+  observation_rows_ = static_cast<int64_t>(row_of_.size());
+  // Priors: one row θ = mean with weight 1/σ² per prior on a free unknown.
+  has_prior_.assign(mapping_.num_unknowns(), 0);
+  if (user_.any_prior) {
+    if (system_.weight.empty()) {
+      system_.weight.assign(static_cast<size_t>(observation_rows_), 1.0);
+    }
+    for (int32_t d = 0; d < num_devices_; ++d) {
+      for (int s = 0; s < num_slots_; ++s) {
+        const size_t key = static_cast<size_t>(d) * num_slots_ + s;
+        const int32_t u = mapping_.unknown(d, s);
+        if (u < 0 || std::isnan(user_.prior_mean[key])) continue;
+        has_prior_[u] = 1;
+        row_of_.push_back(-1);
+        for (int k = 0; k < width; ++k) {
+          system_.column.push_back(k == 0 ? u : -1);
+          system_.value.push_back(k == 0 ? 1.0 : 0.0);
+        }
+        system_.rhs.push_back(user_.prior_mean[key]);
+        system_.weight.push_back(user_.prior_weight[key]);
+      }
+    }
   }
   system_.num_rows = static_cast<int64_t>(row_of_.size());
 }
@@ -410,6 +461,106 @@ void StageSolver::AnalyseLocalIdentifiability() {
   }
 }
 
+void StageSolver::NoteRolesNeverPlayed(const Stage& stage) {
+  if (stage.unreached_keep_default) return;
+  const std::vector<std::string> roles = model_.roles();
+  for (int role = 0; role < 2; ++role) {
+    if (stage.role[role] != RoleTreatment::kFree) continue;
+    std::vector<std::string> names;
+    std::string parameters;
+    for (int s = 0; s < num_slots_; ++s) {
+      if (specs_[s].role != role) continue;
+      parameters += (parameters.empty() ? "" : ", ") + specs_[s].name;
+    }
+    int64_t count = 0;
+    for (int32_t d = 0; d < num_devices_; ++d) {
+      bool any = false, all_empty = true;
+      for (int s = 0; s < num_slots_; ++s) {
+        if (specs_[s].role != role) continue;
+        const int32_t u = mapping_.unknown(d, s);
+        if (u < 0 || mapping_.owner(u) != d) continue;
+        any = true;
+        all_empty &= removal_[u] == Removal::kUnidentified;
+      }
+      if (any && all_empty) {
+        if (++count <= 5) names.push_back(obs_.devices.name(d));
+      }
+    }
+    if (count == 0) continue;
+    std::string list;
+    for (size_t i = 0; i < names.size(); ++i) list += (i ? ", " : "") + names[i];
+    if (count > 5) list += " and " + std::to_string(count - 5) + " more";
+    notes_.push_back(
+        std::to_string(count) + " device(s) never act as " + roles[role] +
+        " in these observations (" + list + "): their " + roles[role] +
+        " parameters (" + parameters +
+        ") cannot be determined and are reported unidentified; observations "
+        "with these devices as " +
+        roles[role] + " would determine them");
+  }
+}
+
+std::string StageSolver::DescribeNullDirections(
+    const SparseRows& reduced, const std::vector<int32_t>& dependent,
+    const std::vector<int32_t>& expand) const {
+  // For a dependent column j: least squares of a_j on the remaining
+  // columns, z = argmin ‖A' z − a_j‖; if a_j = A' z (to rounding), e_j − z
+  // is a direction no prediction sees.
+  std::vector<int32_t> remap(reduced.num_columns, 0);
+  std::vector<uint8_t> is_dependent(reduced.num_columns, 0);
+  for (int32_t j : dependent) is_dependent[j] = 1;
+  int32_t next = 0;
+  for (int32_t j = 0; j < reduced.num_columns; ++j) {
+    remap[j] = is_dependent[j] ? -1 : next++;
+  }
+  std::string text;
+  const int width = reduced.width;
+  const size_t shown = std::min<size_t>(dependent.size(), 2);
+  for (size_t t = 0; t < shown; ++t) {
+    const int32_t j = dependent[t];
+    SparseRows rest = reduced;
+    rest.num_columns = next;
+    double target2 = 0;
+    for (int64_t r = 0; r < rest.num_rows; ++r) {
+      double a = 0;
+      for (int k = 0; k < width; ++k) {
+        int32_t& c = rest.column[r * width + k];
+        if (c == j) a += rest.value[r * width + k];
+        c = c < 0 ? -1 : remap[c];
+      }
+      rest.rhs[r] = a;
+      target2 += (rest.weight.empty() ? 1.0 : rest.weight[r]) * a * a;
+    }
+    Result<LeastSquaresSolution> z = SolveSparseLeastSquares(rest);
+    if (!z.ok() || !z->dependent.empty() ||
+        z->weighted_rss > 1e-12 * target2) {
+      continue;
+    }
+    // The direction in parameter terms, largest moves first.
+    std::vector<std::pair<double, int32_t>> moves = {{1.0, j}};
+    for (int32_t c = 0; c < reduced.num_columns; ++c) {
+      if (remap[c] >= 0 && std::abs(z->x[remap[c]]) > 1e-8) {
+        moves.emplace_back(-z->x[remap[c]], c);
+      }
+    }
+    std::sort(moves.begin(), moves.end(), [](const auto& a, const auto& b) {
+      return std::abs(a.first) > std::abs(b.first);
+    });
+    std::string d;
+    const size_t listed = std::min<size_t>(moves.size(), 6);
+    for (size_t i = 0; i < listed; ++i) {
+      d += (i ? ", " : "") + UnknownName(expand[moves[i].second]) + " by " +
+           FormatNumber(moves[i].first);
+    }
+    if (moves.size() > listed) {
+      d += " and " + std::to_string(moves.size() - listed) + " more";
+    }
+    text += (text.empty() ? "" : "; ") + std::string("changing ") + d +
+            " together leaves every prediction unchanged";
+  }
+  return text;
+}
+
 Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
   const int32_t n = mapping_.num_unknowns();
   std::vector<std::pair<int32_t, int32_t>> extra;
@@ -460,8 +611,10 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
     for (int32_t u : unknowns) has_shared |= mapping_.owner(u) < 0;
     std::vector<SparseVector> directions;  // scaled coordinates
     std::vector<std::string> names;
+    std::vector<std::string> determined;
     for (const GaugeDirection& g : declared) {
       bool valid = true;
+      bool by_hold = false;
       std::vector<int32_t> touched;
       for (int32_t d : devices) {
         for (int s = 0; s < num_slots_ && valid; ++s) {
@@ -469,6 +622,8 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
           const double gs = g.coefficients[s];
           if (u < 0) {
             valid = gs == 0.0;
+            by_hold = !valid && !user_.held.empty() &&
+                      user_.held[static_cast<size_t>(d) * num_slots_ + s];
             continue;
           }
           if (seen[u] == 1) {
@@ -482,13 +637,22 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         if (!valid) break;
       }
       SparseVector v;
+      bool by_prior = false;
       for (int32_t u : touched) {
         if (valid && coefficient[u] != 0.0 &&
             removal_[u] != Removal::kUnidentified) {
           v.emplace_back(u, coefficient[u] * norm_[u]);
+          by_prior |= has_prior_[u] != 0;
         }
         coefficient[u] = 0.0;
         seen[u] = 1;
+      }
+      if (by_hold) {
+        determined.push_back("[" + g.description + "] fixed by held parameters");
+      }
+      if (valid && by_prior) {
+        determined.push_back("[" + g.description + "] fixed by priors");
+        continue;
       }
       if (!valid || v.empty()) continue;
       // Correct for held parameters: move along their null directions so
@@ -526,7 +690,20 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
       names.push_back(g.description);
     }
     for (int32_t u : unknowns) seen[u] = 0;
-    if (directions.empty()) continue;
+    component_unknowns_[c] = unknowns;
+    if (directions.empty()) {
+      const bool informative =
+          std::any_of(unknowns.begin(), unknowns.end(), [&](int32_t u) {
+            return removal_[u] != Removal::kUnidentified;
+          });
+      if (!informative) continue;
+      ComponentGauge cg;
+      cg.component = static_cast<int32_t>(c);
+      cg.num_devices = static_cast<int32_t>(devices.size());
+      cg.determined = std::move(determined);
+      gauge->push_back(std::move(cg));
+      continue;
+    }
 
     for (const SparseVector& v : directions) {
       all_directions.push_back(v);
@@ -566,6 +743,7 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
     cg.num_devices = static_cast<int32_t>(devices.size());
     cg.reference = obs_.devices.name(reference);
     cg.directions = names;
+    cg.determined = std::move(determined);
 
     // Pin one unknown per direction, preferring the reference device's,
     // eliminating each pinned coordinate from the remaining directions.
@@ -628,8 +806,27 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
       for (const auto& [u, y] : v) x.emplace_back(u, y / norm_[u]);
       component_directions_[c].push_back(std::move(x));
     }
-    component_unknowns_[c] = unknowns;
     gauge->push_back(std::move(cg));
+  }
+  // Several groups, each with a gauge of its own: their parameters are not
+  // on a common reference.
+  std::vector<int32_t> gauged_sizes;
+  for (const ComponentGauge& g : *gauge) {
+    if (!g.directions.empty()) gauged_sizes.push_back(g.num_devices);
+  }
+  if (gauged_sizes.size() > 1) {
+    std::string sizes;
+    for (size_t c = 0; c < gauged_sizes.size() && c < 6; ++c) {
+      sizes += (c ? ", " : "") + std::to_string(gauged_sizes[c]);
+    }
+    if (gauged_sizes.size() > 6) sizes += ", ...";
+    notes_.push_back(
+        "the observations form " + std::to_string(gauged_sizes.size()) +
+        " separate groups of devices (sizes " + sizes +
+        ") that share no observation: each group has its own gauge, so "
+        "parameters of different groups are relative to different "
+        "references and must not be compared; observations between devices "
+        "of different groups (or an anchored device in each) would join them");
   }
 
   // Check the declarations: moving along a direction must not change any
@@ -676,6 +873,15 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   AnalyseLocalIdentifiability();
   StageOutcome outcome;
   if (Status s = ApplyGauge(&outcome.gauge); !s.ok()) return s;
+  for (ComponentGauge& g : outcome.gauge) {
+    for (int32_t u : component_unknowns_[g.component]) {
+      ++g.unknowns;
+      g.rank += removal_[u] == Removal::kNone;
+      g.held += removal_[u] == Removal::kHeld;
+      g.unidentified += removal_[u] == Removal::kUnidentified;
+    }
+  }
+  NoteRolesNeverPlayed(stage);
 
   // Compact the system to the unknowns that are solved for.
   std::vector<int32_t> compact(n, -1);
@@ -733,7 +939,9 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
     };
     for (int it = 0; it < options_.max_irls_iterations; ++it) {
       residuals(solved->x);
-      robust_scale = RobustScale(residual);
+      // Priors are not reweighted and do not enter the robust scale.
+      robust_scale = RobustScale(std::vector<double>(
+          residual.begin(), residual.begin() + observation_rows_));
       if (!(robust_scale > 0)) break;
       // Non-convex losses start from a few Huber iterations.
       const bool warmup = options_.loss == Loss::kTukey && it < 3;
@@ -743,7 +951,9 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
                                 : options_.loss_tuning;
       reduced.weight.assign(reduced.num_rows, 1.0);
       for (int64_t r = 0; r < reduced.num_rows; ++r) {
-        robust[r] = RobustWeight(loss, residual[r] / robust_scale, tuning);
+        robust[r] = r < observation_rows_
+                        ? RobustWeight(loss, residual[r] / robust_scale, tuning)
+                        : 1.0;
         // A zero weight would empty columns; a tiny one keeps them defined
         // and lets the pivot check report what the data no longer support.
         reduced.weight[r] =
@@ -794,16 +1004,21 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       names +=
           " and " + std::to_string(solved->dependent.size() - shown) + " more";
     }
+    const std::string directions =
+        DescribeNullDirections(reduced, solved->dependent, expand);
     return Status(
         StatusCode::kUnidentifiable,
         "the observations do not determine " + names +
-            " beyond the model's declared gauge: the least-squares system is "
-            "rank-deficient there. Typical causes: a device seen by a single "
+            " beyond the model's declared gauge" +
+            (directions.empty() ? std::string()
+                                : " (" + directions + ")") +
+            ". Typical causes: a device seen by a single "
             "partner, a network that splits into groups linked by one pair, "
             "or a two-coloured (bipartite) network, where devices of one "
             "group only ever pair with devices of the other (an even ring, "
             "two rows facing each other). Add observations of these devices "
-            "(a pair within one group) or hold their parameters fixed.",
+            "(a pair within one group), hold one of the parameters named "
+            "(--hold DEVICE:PARAMETER), or give it a prior (--prior).",
         devices);
   }
   for (size_t j = 0; j < expand.size(); ++j) {
@@ -877,6 +1092,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   }
   FitStatistics& st = outcome.statistics;
   st.observations = system_.num_rows;
+  st.priors = system_.num_rows - observation_rows_;
   st.unknowns = static_cast<int64_t>(expand.size());
   st.gauge_constraints = 0;
   for (const auto& dirs : component_directions_) {
@@ -892,7 +1108,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   st.robust_scale = robust_scale;
   outcome.robust_weight.assign(obs_.size(),
                                std::numeric_limits<double>::quiet_NaN());
-  for (int64_t r = 0; r < reduced.num_rows; ++r) {
+  for (int64_t r = 0; r < observation_rows_; ++r) {
     outcome.robust_weight[row_of_[r]] = robust[r];
     st.downweighted += robust[r] < 0.5;
   }
@@ -1132,6 +1348,106 @@ void FinishResiduals(const PairObservations& obs, const DesignRows& rows,
   }
 }
 
+// Resolves the options' holds and priors to (device, slot) keys and puts
+// the held values into `values`.
+Result<UserConstraints> ResolveUserConstraints(
+    const Model& model, const PairObservations& obs,
+    const CalibrationOptions& options, ParameterValues* values) {
+  UserConstraints user;
+  const int slots = model.num_parameters();
+  const int32_t n = obs.devices.size();
+  const auto& specs = model.parameters();
+  auto select = [&](const std::string& device, const std::string& parameter,
+                    const char* what, std::vector<int32_t>* devices,
+                    std::vector<int>* slot_list) -> Status {
+    devices->clear();
+    slot_list->clear();
+    if (device.empty()) {
+      for (int32_t d = 0; d < n; ++d) devices->push_back(d);
+    } else {
+      const int32_t d = obs.devices.Find(device);
+      if (d < 0) {
+        return Status(StatusCode::kNotFound, std::string(what) + ": device '" +
+                                                 device +
+                                                 "' is not in the observations");
+      }
+      devices->push_back(d);
+    }
+    if (parameter.empty()) {
+      for (int s = 0; s < slots; ++s) slot_list->push_back(s);
+    } else {
+      const int s = model.SlotIndex(parameter);
+      if (s < 0) {
+        std::string names;
+        for (const auto& spec : specs) {
+          names += (names.empty() ? "" : ", ") + spec.name;
+        }
+        return InvalidArgument(std::string(what) + ": model '" + model.name() +
+                               "' has no parameter '" + parameter + "' (" +
+                               names + ")");
+      }
+      slot_list->push_back(s);
+    }
+    return Status::Ok();
+  };
+  std::vector<int32_t> devices;
+  std::vector<int> slot_list;
+  const ParameterConstraints constraints = model.constraints();
+  if (!options.hold.empty()) {
+    user.held.assign(static_cast<size_t>(n) * slots, 0);
+    for (const HeldParameter& h : options.hold) {
+      if (Status st = select(h.device, h.parameter, "hold", &devices, &slot_list);
+          !st.ok()) {
+        return st;
+      }
+      if (std::isinf(h.value)) {
+        return InvalidArgument("hold: the value of " + h.parameter +
+                               " must be finite");
+      }
+      for (int32_t d : devices) {
+        for (int s : slot_list) {
+          // Slots the model ties to s take the same value.
+          std::vector<int> group = {s};
+          for (const auto& tie : constraints.tied_slots) {
+            if (std::find(tie.begin(), tie.end(), s) != tie.end()) group = tie;
+          }
+          for (int t : group) {
+            user.held[static_cast<size_t>(d) * slots + t] = 1;
+            values->value(d, t) =
+                std::isnan(h.value) ? specs[t].default_value : h.value;
+            values->set_status(d, t, ParameterStatus::kAnchored);
+          }
+        }
+      }
+    }
+  }
+  if (!options.priors.empty()) {
+    user.any_prior = true;
+    user.prior_mean.assign(static_cast<size_t>(n) * slots,
+                           std::numeric_limits<double>::quiet_NaN());
+    user.prior_weight.assign(static_cast<size_t>(n) * slots, 0.0);
+    for (const ParameterPrior& p : options.priors) {
+      if (Status st = select(p.device, p.parameter, "prior", &devices, &slot_list);
+          !st.ok()) {
+        return st;
+      }
+      if (!std::isfinite(p.mean) || !(p.sigma > 0) || !std::isfinite(p.sigma)) {
+        return InvalidArgument("prior on " + p.parameter +
+                               ": the mean must be finite and sigma a "
+                               "positive finite number");
+      }
+      for (int32_t d : devices) {
+        for (int s : slot_list) {
+          const size_t key = static_cast<size_t>(d) * slots + s;
+          user.prior_mean[key] = p.mean;
+          user.prior_weight[key] = 1.0 / (p.sigma * p.sigma);
+        }
+      }
+    }
+  }
+  return user;
+}
+
 }  // namespace
 
 ParameterValues DefaultValues(const Model& model, int32_t num_devices) {
@@ -1178,6 +1494,10 @@ Result<CalibrationResult> Calibrate(const Model& model,
                            "' is not used: the sum-to-zero gauge has none "
                            "(use --gauge reference)");
   }
+  Result<UserConstraints> resolved =
+      ResolveUserConstraints(model, observations, options, &result.values);
+  if (!resolved.ok()) return resolved.status();
+  const UserConstraints& user = *resolved;
   DesignRows rows;
   if (Status s = model.Linearize(observations, result.values, &rows); !s.ok()) {
     return s;
@@ -1305,7 +1625,7 @@ Result<CalibrationResult> Calibrate(const Model& model,
   }
   for (const Stage& stage : stages) {
     StageSolver solver(model, observations, rows, options, &result.values,
-                       &result.notes, &result.uncertainty);
+                       &result.notes, &result.uncertainty, user);
     Result<StageOutcome> outcome = solver.Solve(stage);
     if (!outcome.ok()) return outcome.status();
     result.stages.push_back(stage.description);

@@ -49,6 +49,7 @@ Result<std::vector<MethodComparison>> CompareMethods(
     row.method = method;
     CalibrationOptions copt = options.calibration;
     copt.method = method;
+    copt.uncertainty = UncertaintyMode::kOff;  // compare reports errors only
     Result<CalibrationResult> full = Calibrate(model, obs, copt);
     if (!full.ok()) {
       row.ok = false;

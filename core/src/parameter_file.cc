@@ -20,7 +20,8 @@ ParameterStatus StatusFromString(const std::string& s, bool* ok) {
   for (ParameterStatus st :
        {ParameterStatus::kDefault, ParameterStatus::kEstimated,
         ParameterStatus::kFixed, ParameterStatus::kGaugeFixed,
-        ParameterStatus::kHeld, ParameterStatus::kUnidentified}) {
+        ParameterStatus::kHeld, ParameterStatus::kUnidentified,
+        ParameterStatus::kAnchored}) {
     if (s == ToString(st)) return st;
   }
   *ok = false;
@@ -52,6 +53,11 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
               {"directions", g.directions}};
     if (!g.reference.empty()) c["reference"] = g.reference;
     if (!g.pinned.empty()) c["pinned"] = g.pinned;
+    if (!g.determined.empty()) c["determined"] = g.determined;
+    c["unknowns"] = g.unknowns;
+    c["rank"] = g.rank;
+    c["held"] = g.held;
+    c["unidentified"] = g.unidentified;
     components.push_back(std::move(c));
   }
   j["gauge"] = {{"policy", ToString(result.gauge_policy)},
@@ -66,6 +72,7 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
   }
   j["parameters"] = std::move(parameters);
   const ObservationGraph graph(obs);
+  const ParameterUncertainty& u = result.uncertainty;
   json devices = json::array();
   for (int32_t d = 0; d < obs.devices.size(); ++d) {
     json p = json::object();
@@ -78,19 +85,41 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
       p[specs[s].name] = {{"value", std::move(v)},
                           {"unit", specs[s].unit},
                           {"status", ToString(st)}};
+      if (u.available) {
+        const double sigma = u.Sigma(d, slot);
+        p[specs[s].name]["sigma"] =
+            std::isnan(sigma) ? json(nullptr) : json(sigma);
+      }
     }
-    devices.push_back(
-        {{"id", obs.devices.name(d)},
-         {"component", graph.component()[d]},
-         {"observations",
-          {{roles[0], graph.degree(d, 0)}, {roles[1], graph.degree(d, 1)}}},
-         {"parameters", std::move(p)}});
+    json device = {
+        {"id", obs.devices.name(d)},
+        {"component", graph.component()[d]},
+        {"observations",
+         {{roles[0], graph.degree(d, 0)}, {roles[1], graph.degree(d, 1)}}},
+        {"parameters", std::move(p)}};
+    if (u.available) {
+      // Correlation matrix of the device's parameters (declaration order),
+      // null where a parameter has no σ > 0.
+      json rows = json::array();
+      for (size_t a = 0; a < specs.size(); ++a) {
+        json row = json::array();
+        for (size_t b = 0; b < specs.size(); ++b) {
+          const double r = u.Correlation(d, static_cast<int>(a),
+                                         static_cast<int>(b));
+          row.push_back(std::isnan(r) ? json(nullptr) : json(r));
+        }
+        rows.push_back(std::move(row));
+      }
+      device["correlation"] = std::move(rows);
+    }
+    devices.push_back(std::move(device));
   }
   j["devices"] = std::move(devices);
   const FitStatistics& st = result.statistics;
   j["fit"] = {{"observations", st.observations},
               {"unknowns", st.unknowns},
               {"gauge_constraints", st.gauge_constraints},
+              {"priors", st.priors},
               {"degrees_of_freedom", st.degrees_of_freedom},
               {"weighted_rss", st.weighted_rss},
               {"rms_residual", st.rms_residual},
@@ -104,13 +133,20 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
               {"backend", st.backend},
               {"stages", result.stages},
               {"notes", result.notes}};
+  if (u.available) {
+    j["fit"]["uncertainty"] = {{"scale", u.scale}};
+  } else if (!u.skipped_because.empty()) {
+    j["fit"]["uncertainty"] = {{"skipped_because", u.skipped_because}};
+  }
   return j;
 }
 
 std::string ParametersToCsv(const Model& model, const PairObservations& obs,
                             const CalibrationResult& result) {
   std::ostringstream out;
-  out << "device,parameter,value,unit,status\n";
+  const ParameterUncertainty& u = result.uncertainty;
+  out << "device,parameter,value,unit,status" << (u.available ? ",sigma" : "")
+      << "\n";
   const auto& specs = model.parameters();
   for (int32_t d = 0; d < obs.devices.size(); ++d) {
     for (size_t s = 0; s < specs.size(); ++s) {
@@ -120,7 +156,12 @@ std::string ParametersToCsv(const Model& model, const PairObservations& obs,
       if (st != ParameterStatus::kUnidentified) {
         out << ShortestDouble(result.values.value(d, slot));
       }
-      out << ',' << CsvEscape(specs[s].unit) << ',' << ToString(st) << '\n';
+      out << ',' << CsvEscape(specs[s].unit) << ',' << ToString(st);
+      if (u.available) {
+        out << ',';
+        if (!std::isnan(u.Sigma(d, slot))) out << ShortestDouble(u.Sigma(d, slot));
+      }
+      out << '\n';
     }
   }
   return out.str();

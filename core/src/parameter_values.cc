@@ -16,6 +16,8 @@ const char* ToString(ParameterStatus status) {
       return "held";
     case ParameterStatus::kUnidentified:
       return "unidentified";
+    case ParameterStatus::kAnchored:
+      return "anchored";
   }
   return "unknown";
 }

@@ -172,7 +172,7 @@ TEST_F(CliTest, SimulateFitApplyCompare) {
   const RunResult csv = Run("fit --unit cm --format csv " + obs);
   ASSERT_EQ(csv.exit_code, 0);
   EXPECT_EQ(csv.out.substr(0, csv.out.find('\n')),
-            "device,parameter,value,unit,status");
+            "device,parameter,value,unit,status,sigma");
 
   ASSERT_EQ(Run("apply --params " + Path("params.json") + " " + obs + " -o " +
                 Path("calibrated.csv"))

@@ -30,6 +30,7 @@
 #ifndef MACROCAL_CALIBRATION_H_
 #define MACROCAL_CALIBRATION_H_
 
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -57,6 +58,27 @@ Result<UncertaintyMode> ParseUncertaintyMode(std::string_view name);
 const char* ToString(GaugePolicy policy);
 Result<GaugePolicy> ParseGaugePolicy(std::string_view name);
 
+// A parameter held at a known value: `device` empty means every device,
+// `parameter` empty every parameter of the device; value NaN holds it at its
+// default. Anchors (devices whose parameters are known) are holds with the
+// known values.
+struct HeldParameter {
+  std::string device;
+  std::string parameter;
+  double value = std::numeric_limits<double>::quiet_NaN();
+};
+
+// A Gaussian prior on a parameter, parameter ~ N(mean, sigma²), added to the
+// fit as one more observation with weight 1/sigma² (same device/parameter
+// conventions as HeldParameter). A prior fixes the gauge directions that move
+// the parameter: those are reported as determined by priors.
+struct ParameterPrior {
+  std::string device;
+  std::string parameter;
+  double mean = 0;
+  double sigma = 1;
+};
+
 struct CalibrationOptions {
   Method method = Method::kJoint;
   GaugePolicy gauge = GaugePolicy::kSumToZero;
@@ -75,6 +97,8 @@ struct CalibrationOptions {
   // cofactor (AᵀWA)⁻¹ itself (a priori). False (default): it is scaled by
   // χ²/dof, the noise level the residuals show (a posteriori).
   bool weights_are_inverse_variances = false;
+  std::vector<HeldParameter> hold;
+  std::vector<ParameterPrior> priors;
 };
 
 // The uncertainty of the estimated parameters in the gauge in force:
@@ -103,18 +127,30 @@ struct ParameterUncertainty {
   double Correlation(int32_t device, int a, int b) const;
 };
 
+// What fixes the gauge of one connected component, and how much of it the
+// data determine: rank = unknowns solved for; the rest are the gauge
+// directions in force, parameters held because a device's own parameters
+// cannot be separated, and parameters no observation touches.
 struct ComponentGauge {
   int32_t component = 0;
   int32_t num_devices = 0;
   std::string reference;                // device id; empty for sum-to-zero
   std::vector<std::string> directions;  // declared directions in force
   std::vector<std::string> pinned;      // "tx_bias[n0] = 0", reference gauge
+  // Declared directions that need no gauge here, and why: "[...] fixed by
+  // held parameters" or "[...] fixed by priors".
+  std::vector<std::string> determined;
+  int64_t unknowns = 0;  // free unknowns of the component before the gauge
+  int64_t rank = 0;      // unknowns the data determine (solved for)
+  int64_t held = 0;      // held: inseparable within a device
+  int64_t unidentified = 0;
 };
 
 struct FitStatistics {
   int64_t observations = 0;  // rows used by the last stage
   int64_t unknowns = 0;      // estimated unknowns
   int64_t gauge_constraints = 0;
+  int64_t priors = 0;  // prior rows among the observations
   int64_t degrees_of_freedom = 0;
   double weighted_rss = 0;  // Σ w r² in target units²
   double rms_residual = 0;  // sqrt(Σ w r² / Σ w), over every observation

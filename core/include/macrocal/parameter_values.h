@@ -18,6 +18,7 @@ enum class ParameterStatus : uint8_t {
   kHeld,          // the data cannot separate it from another parameter of the
                   // same device: held at its default (see the fit notes)
   kUnidentified,  // no observation constrains it: no value
+  kAnchored,      // held at a value the user gave (a hold or an anchor)
 };
 
 const char* ToString(ParameterStatus status);

@@ -212,11 +212,12 @@ TEST(TofModel, ReceiverHearingOneDistanceHasItsBiasHeldAndANote) {
   EXPECT_EQ(r.values.status(y, Slot::kRxBias), ParameterStatus::kHeld);
   EXPECT_EQ(r.values.value(y, Slot::kRxBias), 0.0);
   EXPECT_EQ(r.values.status(y, Slot::kRxGain), ParameterStatus::kEstimated);
-  ASSERT_FALSE(r.notes.empty());
-  EXPECT_NE(r.notes.back().find("rx_bias[y]"), std::string::npos)
-      << r.notes.back();
-  EXPECT_NE(r.notes.back().find("rx_gain[y]"), std::string::npos)
-      << r.notes.back();
+  std::string held_note;
+  for (const std::string& note : r.notes) {
+    if (note.find("cannot separate") != std::string::npos) held_note = note;
+  }
+  EXPECT_NE(held_note.find("rx_bias[y]"), std::string::npos) << held_note;
+  EXPECT_NE(held_note.find("rx_gain[y]"), std::string::npos) << held_note;
   // The single observation of y is reproduced exactly: it only fixes the
   // combination rx_bias + 150·rx_gain.
   const auto calibrated = model.Calibrate(obs, r.values);
@@ -269,7 +270,10 @@ TEST(TofModel, TiedBiasesWithFixedGainsRecoverOneDelayPerDevice) {
   const PairObservations obs = Rows(rows);
   TofModel model({"m", /*tie_tx_rx=*/true, /*fixed_gain=*/true});
   const CalibrationResult r = Fit(model, obs, Method::kJoint);
-  EXPECT_TRUE(r.gauge.empty());
+  ASSERT_EQ(r.gauge.size(), 1u);
+  EXPECT_TRUE(r.gauge[0].directions.empty()) << "odd cycles leave no gauge";
+  EXPECT_EQ(r.gauge[0].rank, 4);
+  EXPECT_EQ(r.gauge[0].unknowns, 4);
   EXPECT_EQ(r.statistics.unknowns, 4);
   for (int d = 0; d < 4; ++d) {
     EXPECT_NEAR(r.values.value(d, Slot::kTxBias), delta[d], 1e-12);

@@ -32,7 +32,9 @@ TEST(UwbPentagon, JointTiedBiasReproducesThePublishedAntennaDelays) {
   ASSERT_EQ(obs->size(), 20000);
   Result<CalibrationResult> fit = Calibrate(model, *obs, {});
   ASSERT_TRUE(fit.ok()) << fit.status().message();
-  EXPECT_TRUE(fit->gauge.empty()) << "odd cycles leave no gauge";
+  ASSERT_EQ(fit->gauge.size(), 1u);
+  EXPECT_TRUE(fit->gauge[0].directions.empty()) << "odd cycles leave no gauge";
+  EXPECT_EQ(fit->gauge[0].rank, fit->gauge[0].unknowns);
   const std::map<std::string, double> published = {{"176", 16441.963665},
                                                    {"177", 16401.094099},
                                                    {"178", 16401.768427},
