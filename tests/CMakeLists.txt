@@ -39,6 +39,7 @@ endfunction()
 
 macrocal_add_test_dir(core)
 macrocal_add_test_dir(plugins/ranging)
+macrocal_add_test_dir(plugins/clock)
 macrocal_add_test_dir(apps)
 
 if(MACROCAL_BUILD_BENCHMARKS)

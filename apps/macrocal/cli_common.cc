@@ -31,9 +31,10 @@ int Fail(const std::string& command, const Status& status) {
 }
 
 void ModelFlags::Add(CLI::App* app) {
-  app->add_option("--model", model, "model (tof)")->capture_default_str();
+  app->add_option("--model", model, "model (tof, clock)")->capture_default_str();
   app->add_option("--unit", unit,
-                  "distance unit of measured and truth, a label (tof)")
+                  "distance unit of measured and truth, a label (tof); time "
+                  "unit ns or s (clock, default ns)")
       ->capture_default_str();
   app->add_flag("--tie-tx-rx", tie_tx_rx,
                 "one bias and one gain per device for both roles (tof; UWB "
@@ -51,6 +52,8 @@ Result<nlohmann::json> ModelFlags::ToJson() const {
     j["unit"] = unit;
     j["tie_tx_rx"] = tie_tx_rx;
     j["fixed_gain"] = fixed_gain;
+  } else if (model == "clock" && unit != "m") {
+    j["unit"] = unit;  // ns (default) or s
   }
   for (const std::string& kv : options) {
     const auto eq = kv.find('=');

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "cli_common.h"
+#include "clock_commands.h"
 #include "commands.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/comparison.h"
@@ -52,6 +53,19 @@ int RunCompare(const CompareArgs& args) {
   const char* cmd = "compare";
   Result<nlohmann::json> options = args.model.ToJson();
   if (!options.ok()) return Fail(cmd, options.status());
+  if (args.model.model == "clock") {  // receptions, held-out broadcasts
+    ClockRunArgs c;
+    c.model_options = *options;
+    c.strategies = args.methods;
+    c.gauge = args.gauge;
+    c.reference = args.reference;
+    c.loss = args.loss;
+    c.input = args.input;
+    c.output = args.output;
+    c.format = args.format;
+    c.seed = args.seed;
+    return RunClockCompare(c);
+  }
   Result<std::unique_ptr<Model>> model =
       CreateModel(args.model.model, *options);
   if (!model.ok()) return Fail(cmd, model.status());
@@ -188,7 +202,7 @@ void AddCompareCommand(CLI::App& app, Action* run) {
   args->model.Add(cmd);
   cmd->add_option("--methods", args->methods,
                   "methods to compare (default: none uniform iterative mean "
-                  "joint)")
+                  "joint; clock: reference,joint)")
       ->delimiter(',')
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "cli_common.h"
+#include "clock_commands.h"
 #include "commands.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/calibration.h"
@@ -101,6 +102,18 @@ int RunFit(const FitArgs& args) {
   const char* cmd = "fit";
   Result<nlohmann::json> options = args.model.ToJson();
   if (!options.ok()) return Fail(cmd, options.status());
+  if (args.model.model == "clock") {  // receptions, not pairs
+    ClockRunArgs c;
+    c.model_options = *options;
+    c.strategies = {args.method};
+    c.gauge = args.gauge;
+    c.reference = args.reference;
+    c.loss = args.loss;
+    c.input = args.input;
+    c.output = args.output;
+    c.format = args.format;
+    return RunClockFit(c);
+  }
   Result<std::unique_ptr<Model>> model =
       CreateModel(args.model.model, *options);
   if (!model.ok()) return Fail(cmd, model.status());
@@ -193,7 +206,8 @@ void AddFitCommand(CLI::App& app, Action* run) {
       "fit", "estimate every device's calibration parameters");
   args->model.Add(cmd);
   cmd->add_option("--method", args->method,
-                  "none, uniform, iterative, mean or joint")
+                  "none, uniform, iterative, mean or joint; clock: reference "
+                  "or joint")
       ->capture_default_str();
   cmd->add_option("--gauge", args->gauge, "reference or sum-to-zero")
       ->capture_default_str();

@@ -3,6 +3,7 @@
 #include <memory>
 
 #include "cli_common.h"
+#include "clock_commands.h"
 #include "commands.h"
 #include "macrocal/atomic_file.h"
 #include "ranging/tof_simulator.h"
@@ -15,10 +16,16 @@ struct SimulateArgs {
   std::string output = "-";
   std::string truth_params;
   ranging::SimulationOptions options;
+  clock::ClockSimulationOptions clock;
 };
 
 int RunSimulate(const SimulateArgs& args) {
   ranging::SimulationOptions o = args.options;
+  if (args.layout == "clock") {
+    clock::ClockSimulationOptions c = args.clock;
+    c.seed = args.options.seed;
+    return RunClockSimulate(c, args.output, args.truth_params);
+  }
   if (args.layout == "calamari") {
     o.layout = ranging::Layout::kCalamari;
   } else if (args.layout == "grid") {
@@ -26,8 +33,9 @@ int RunSimulate(const SimulateArgs& args) {
   } else if (args.layout == "random") {
     o.layout = ranging::Layout::kRandom;
   } else {
-    return Fail("simulate", InvalidArgument("unknown layout '" + args.layout +
-                                            "' (calamari, grid, random)"));
+    return Fail("simulate",
+                InvalidArgument("unknown layout '" + args.layout +
+                                "' (calamari, grid, random, clock)"));
   }
   Result<ranging::Simulation> sim = ranging::SimulateTof(o);
   if (!sim.ok()) return Fail("simulate", sim.status());
@@ -54,9 +62,10 @@ void AddSimulateCommand(CLI::App& app, Action* run) {
   auto args = std::make_shared<SimulateArgs>();
   CLI::App* cmd = app.add_subcommand(
       "simulate",
-      "simulate a TOF ranging testbed (distances in cm): calamari = the "
+      "simulate a TOF ranging testbed (distances in cm; clock = a "
+      "reference-broadcast clock network, ns): calamari = the "
       "paper's 32-node 8x4 grid, grid, random (geometric)");
-  cmd->add_option("layout", args->layout, "calamari, grid or random")
+  cmd->add_option("layout", args->layout, "calamari, grid, random or clock")
       ->required();
   cmd->add_option("--seed", args->options.seed, "random seed")
       ->capture_default_str();
@@ -108,6 +117,27 @@ void AddSimulateCommand(CLI::App& app, Action* run) {
       ->capture_default_str();
   cmd->add_option("--lag-relative", v.detection_lag_relative,
                   "extra detection lag spread per cm of distance")
+      ->capture_default_str();
+  clock::ClockSimulationOptions& c = args->clock;
+  cmd->add_option("--clocks", c.clocks, "clocks (clock)")->capture_default_str();
+  cmd->add_option("--broadcasters", c.broadcasters,
+                  "broadcasters on a line, one domain each (clock)")
+      ->capture_default_str();
+  cmd->add_option("--events", c.events, "broadcasts per broadcaster (clock)")
+      ->capture_default_str();
+  cmd->add_option("--range", c.range,
+                  "hearing range in broadcaster spacings (clock; > 0.5 "
+                  "links neighbouring domains)")
+      ->capture_default_str();
+  cmd->add_option("--offset-sd", c.offset_sd_ns, "clock offset spread, ns")
+      ->capture_default_str();
+  cmd->add_option("--skew-sd", c.skew_sd_ppm, "clock skew spread, ppm")
+      ->capture_default_str();
+  cmd->add_option("--jitter", c.jitter_ns, "reception jitter (sd), ns")
+      ->capture_default_str();
+  cmd->add_option("--duration", c.duration_s, "span of the broadcasts, s")
+      ->capture_default_str();
+  cmd->add_option("--start", c.start_ns, "true time of the first span, ns")
       ->capture_default_str();
   cmd->callback([args, run] { *run = [args] { return RunSimulate(*args); }; });
 }

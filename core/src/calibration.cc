@@ -174,6 +174,14 @@ class StageSolver {
   // for the sum-to-zero shift.
   std::vector<std::vector<SparseVector>> component_directions_;
   std::vector<std::vector<int32_t>> component_unknowns_;
+  // [scale-gauge] Per pinned scale direction: its component's devices and
+  // the pinned unknown (released to the model's NormalizeGauge under
+  // sum-to-zero).
+  struct ScalePin {
+    std::vector<int32_t> devices;
+    int32_t unknown;
+  };
+  std::vector<ScalePin> scale_pins_;
 };
 
 std::string StageSolver::DeviceOf(int32_t u) const {
@@ -448,6 +456,7 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
     std::vector<SparseVector> directions;  // scaled coordinates
     std::vector<std::string> names;
     for (const GaugeDirection& g : declared) {
+      if (g.scale) continue;  // pinned below, at the reference device
       bool valid = true;
       std::vector<int32_t> touched;
       for (int32_t d : devices) {
@@ -513,7 +522,14 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
       names.push_back(g.description);
     }
     for (int32_t u : unknowns) seen[u] = 0;
-    if (directions.empty()) continue;
+    // [scale-gauge] Does a declared scale direction have a free slot here?
+    bool has_scale = false;
+    for (const GaugeDirection& g : declared) {
+      for (int s = 0; s < num_slots_ && g.scale; ++s) {
+        has_scale |= g.coefficients[s] != 0.0;
+      }
+    }
+    if (directions.empty() && !has_scale) continue;
 
     for (const SparseVector& v : directions) {
       all_directions.push_back(v);
@@ -607,6 +623,22 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         const double yp = wj.Get(pick);
         if (yp != 0.0) wj.AddScaled(-yp / xp, work[i]);
         work[j] = wj.entries();
+      }
+    }
+    // [scale-gauge] Scale directions: always pin the reference device's
+    // first slot the direction moves, at its current value (model.h).
+    for (const GaugeDirection& g : declared) {
+      if (!g.scale) continue;
+      for (int s = 0; s < num_slots_; ++s) {
+        if (g.coefficients[s] == 0.0) continue;
+        const int32_t u = mapping_.unknown(reference, s);
+        if (u < 0 || removal_[u] != Removal::kNone) continue;
+        removal_[u] = Removal::kPinned;
+        cg.directions.push_back(g.description);
+        cg.pinned.push_back(UnknownName(u) + " = " +
+                            FormatNumber(CurrentValue(u)));
+        scale_pins_.push_back({devices, u});
+        break;
       }
     }
     // Directions in x coordinates for the sum-to-zero shift.
@@ -839,6 +871,13 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
         }
       }
     }
+    // [scale-gauge] The model maps each component to its canonical point
+    // of the gauge orbit; the pinned value is then an estimate like any.
+    for (const ScalePin& pin : scale_pins_) {
+      SetValue(pin.unknown, CurrentValue(pin.unknown),
+               ParameterStatus::kEstimated);
+      model_.NormalizeGauge(pin.devices, &values_);
+    }
     for (ComponentGauge& g : outcome.gauge) {
       g.reference.clear();
       g.pinned.clear();
@@ -851,6 +890,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   for (const auto& dirs : component_directions_) {
     st.gauge_constraints += static_cast<int64_t>(dirs.size());
   }
+  st.gauge_constraints += static_cast<int64_t>(scale_pins_.size());
   st.degrees_of_freedom = st.observations - st.unknowns;
   st.weighted_rss = solved->weighted_rss;
   st.chi2 = solved->weighted_rss;

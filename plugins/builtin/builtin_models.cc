@@ -1,5 +1,6 @@
 #include "builtin/builtin_models.h"
 
+#include "clock/clock_model.h"
 #include "ranging/tof_model.h"
 
 namespace macrocal {
@@ -9,6 +10,11 @@ void RegisterBuiltinModels(ModelRegistry& registry) {
       "tof",
       "time-of-flight ranging: d* = B_T + B_R + (G_T + G_R) d (paper eq. 7)",
       &ranging::TofModel::Create);
+  (void)registry.Register(
+      "clock",
+      "clock offset and skew from reference broadcasts: global = local + "
+      "offset + skew*1e-6*(local - centre)",
+      &clock::ClockModel::Create);
 }
 
 const ModelRegistry& BuiltinModels() {

@@ -18,6 +18,16 @@
 // - A declared gauge direction is a per-slot coefficient vector g: adding
 //   c·g to θ_d of every device of a connected component leaves every
 //   prediction unchanged. The core checks the declaration numerically.
+// - A declared *scale* gauge direction (GaugeDirection::scale) is one along
+//   which the predictions do not stay unchanged but all residuals scale
+//   together (x ↦ λx in homogeneous coordinates, e.g. every clock's offset
+//   and rate multiplied by λ): least squares would slide along it to the
+//   trivial solution λ = 0. The core never verifies it; it always pins, in
+//   every connected component, the reference device's first slot with a
+//   nonzero coefficient at its current value (whatever the gauge policy),
+//   and under the sum-to-zero policy then calls Model::NormalizeGauge so the
+//   model can move the component along its gauge orbit to its canonical
+//   (e.g. mean-of-devices) representative.
 #ifndef MACROCAL_MODEL_H_
 #define MACROCAL_MODEL_H_
 
@@ -45,6 +55,9 @@ struct ParameterSpec {
 struct GaugeDirection {
   std::string description;           // e.g. "tx_bias + c, rx_bias − c"
   std::vector<double> coefficients;  // one per slot
+  // A scale gauge (see the header comment): coefficients only say which
+  // slots it moves; the first nonzero one is pinned at the reference device.
+  bool scale = false;
 };
 
 // Restrictions a model's options put on the parameters of every device.
@@ -103,6 +116,16 @@ class Model {
       const ParameterValues& values) const = 0;
   // The unit of a calibrated reading (e.g. "m").
   virtual std::string calibrated_unit() const = 0;
+
+  // Models with a scale gauge direction: maps the values of one connected
+  // component (`devices`) along the gauge orbit to the model's canonical
+  // representative; called by the core under the sum-to-zero policy after
+  // the solve (values only; statuses stay). Default: nothing to do.
+  virtual void NormalizeGauge(const std::vector<int32_t>& devices,
+                              ParameterValues* values) const {
+    (void)devices;
+    (void)values;
+  }
 
   int num_parameters() const { return static_cast<int>(parameters().size()); }
   int SlotIndex(const std::string& parameter_name) const;

@@ -1,0 +1,140 @@
+#include "clock/clock_simulator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <random>
+
+namespace macrocal::clock {
+
+std::string FormatTime(const ExactTime& t) {
+  // whole + fraction with fraction rounded to 4 decimals.
+  int64_t whole = t.whole;
+  int64_t frac = std::llround(t.fraction * 1e4);
+  if (frac >= 10000) {
+    frac -= 10000;
+    ++whole;
+  }
+  char b[48];
+  if (whole < 0 && frac > 0) {  // −(|w| − 1) − (1 − f)
+    std::snprintf(b, sizeof(b), "-%lld.%04lld",
+                  static_cast<long long>(-(whole + 1)),
+                  static_cast<long long>(10000 - frac));
+  } else {
+    std::snprintf(b, sizeof(b), "%lld.%04lld", static_cast<long long>(whole),
+                  static_cast<long long>(frac));
+  }
+  return b;
+}
+
+namespace {
+
+ExactTime Rounded(long double x) {
+  const long double w = std::floor(x);
+  ExactTime t;
+  t.whole = static_cast<int64_t>(w);
+  const double f = static_cast<double>(std::round((x - w) * 1e4L)) / 1e4;
+  t.fraction = f;
+  if (t.fraction >= 1.0) {
+    t.fraction = 0;
+    ++t.whole;
+  }
+  return t;
+}
+
+}  // namespace
+
+Result<ClockSimulation> SimulateClocks(const ClockSimulationOptions& o) {
+  if (o.clocks < 2 || o.broadcasters < 1 || o.events < 2) {
+    return InvalidArgument(
+        "simulate clock: need at least 2 clocks, 1 broadcaster and 2 events");
+  }
+  if (!(o.range > 0) || !(o.duration_s > 0) || o.jitter_ns < 0 ||
+      o.offset_sd_ns < 0 || o.skew_sd_ppm < 0 || !(o.start_ns >= 0) ||
+      o.start_ns > 1e15) {
+    return InvalidArgument(
+        "simulate clock: range and duration must be > 0, spreads >= 0, start "
+        "in [0, 1e15] ns");
+  }
+  ClockSimulation sim;
+  sim.options = o;
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const double length = o.broadcasters;
+  for (int i = 0; i < o.clocks; ++i) {
+    sim.position.push_back((i + uniform(rng)) / o.clocks * length);
+    sim.offset_ns.push_back(o.offset_sd_ns * normal(rng));
+    sim.skew_ppm.push_back(o.skew_sd_ppm * normal(rng));
+  }
+  Receptions& r = sim.receptions;
+  for (int i = 0; i < o.clocks; ++i) r.receivers.Intern("c" + std::to_string(i));
+  struct Event {
+    long double time;
+    int broadcaster;
+  };
+  std::vector<Event> events;
+  for (int k = 0; k < o.broadcasters; ++k) {
+    for (int m = 0; m < o.events; ++m) {
+      events.push_back({static_cast<long double>(o.start_ns) +
+                            static_cast<long double>(uniform(rng) *
+                                                     o.duration_s * 1e9),
+                        k});
+    }
+  }
+  std::sort(events.begin(), events.end(),
+            [](const Event& a, const Event& b) { return a.time < b.time; });
+  int64_t row = 0;
+  for (size_t e = 0; e < events.size(); ++e) {
+    const Event& ev = events[e];
+    const int32_t id = static_cast<int32_t>(r.event_names.size());
+    r.event_names.push_back("b" + std::to_string(ev.broadcaster) + "e" +
+                            std::to_string(e));
+    const ExactTime truth = Rounded(ev.time);
+    for (int i = 0; i < o.clocks; ++i) {
+      if (std::abs(sim.position[i] - (ev.broadcaster + 0.5)) >= o.range) {
+        continue;
+      }
+      const long double local =
+          (ev.time - sim.offset_ns[i]) /
+              (1.0L + 1e-6L * static_cast<long double>(sim.skew_ppm[i])) +
+          o.jitter_ns * normal(rng);
+      r.event.push_back(id);
+      r.receiver.push_back(i);
+      r.time.push_back(Rounded(local));
+      r.truth.push_back(truth);
+      r.input_row.push_back(row++);
+    }
+  }
+  return sim;
+}
+
+std::string SimulationToCsv(const ClockSimulation& sim) {
+  const Receptions& r = sim.receptions;
+  std::string out = "event,receiver,time,truth\n";
+  for (int64_t i = 0; i < r.size(); ++i) {
+    out += r.event_names[r.event[i]] + "," + r.receivers.name(r.receiver[i]) +
+           "," + FormatTime(r.time[i]) + "," + FormatTime(r.truth[i]) + "\n";
+  }
+  return out;
+}
+
+std::string TrueClocksJson(const ClockSimulation& sim) {
+  nlohmann::ordered_json clocks = nlohmann::ordered_json::array();
+  for (size_t i = 0; i < sim.offset_ns.size(); ++i) {
+    clocks.push_back({{"clock", sim.receptions.receivers.name(
+                                    static_cast<int32_t>(i))},
+                      {"offset_at_local_zero_ns", sim.offset_ns[i]},
+                      {"skew_ppm", sim.skew_ppm[i]},
+                      {"position", sim.position[i]}});
+  }
+  nlohmann::ordered_json j = {
+      {"model", "clock"},
+      {"convention", "global = offset + (1 + skew*1e-6) * local, ns"},
+      {"seed", sim.options.seed},
+      {"clocks", clocks}};
+  return j.dump(2) + "\n";
+}
+
+}  // namespace macrocal::clock

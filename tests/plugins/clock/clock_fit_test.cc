@@ -1,0 +1,317 @@
+// Clock fits against simulation truth, an independent solver and closed
+// forms: recovery within the analytic noise level, the gauge (no trivial
+// zero solution), the exact receptions→pairs reduction, joint vs reference.
+#include "clock/clock_fit.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <numeric>
+
+#include "clock/clock_comparison.h"
+#include "clock/clock_simulator.h"
+
+namespace macrocal::clock {
+namespace {
+
+struct Problem {
+  ClockSimulation sim;
+  std::unique_ptr<ClockModel> model;
+  std::vector<int64_t> centres;
+  ClockPairs pairs;
+};
+
+Problem Make(const ClockSimulationOptions& o, bool skew = true) {
+  Problem p;
+  Result<ClockSimulation> sim = SimulateClocks(o);
+  EXPECT_TRUE(sim.ok()) << sim.status().message();
+  p.sim = std::move(sim).value();
+  auto model = BuildClockModel({{"skew", skew}}, p.sim.receptions);
+  EXPECT_TRUE(model.ok()) << model.status().message();
+  p.model = std::move(model).value();
+  p.centres = *p.model->CentresFor(p.sim.receptions.receivers);
+  p.pairs = ReceptionsToPairs(p.sim.receptions, p.centres);
+  return p;
+}
+
+// True parameters of clock i relative to clock r (r's clock taken as global
+// time): rate ratio and the correction at i's centre, in the model's terms.
+struct Relative {
+  double skew_ppm;
+  double offset_ns;
+};
+Relative TrueRelative(const Problem& p, int i, int r) {
+  const long double ri = 1 + 1e-6L * p.sim.skew_ppm[i];
+  const long double rr = 1 + 1e-6L * p.sim.skew_ppm[r];
+  const long double c = static_cast<long double>(p.centres[i]);
+  // Global true time at i's local c, then into r's local time.
+  const long double g = p.sim.offset_ns[i] + ri * c;
+  const long double local_r = (g - p.sim.offset_ns[r]) / rr;
+  return {static_cast<double>((ri / rr - 1) * 1e6L),
+          static_cast<double>(local_r - c)};
+}
+
+ClockSimulationOptions OneDomain() {
+  ClockSimulationOptions o;
+  o.clocks = 12;
+  o.broadcasters = 1;
+  o.range = 10;  // everybody hears everything
+  o.events = 80;
+  o.jitter_ns = 40;
+  o.seed = 3;
+  return o;
+}
+
+TEST(ClockFit, JointRecoversOffsetsAndSkewsWithinTheNoiseLevel) {
+  Problem p = Make(OneDomain());
+  ClockFitOptions fo;
+  fo.gauge = GaugePolicy::kReference;
+  fo.reference = "c0";
+  Result<ClockFit> fit = FitClocks(*p.model, p.pairs, fo);
+  ASSERT_TRUE(fit.ok()) << fit.status().message();
+  ASSERT_EQ(fit->components.size(), 1u);
+  EXPECT_EQ(fit->components[0].reference, "c0");
+  const double sigma = p.sim.options.jitter_ns;
+  const int m = p.sim.options.events;
+  for (int i = 1; i < p.sim.options.clocks; ++i) {
+    const Relative truth = TrueRelative(p, i, 0);
+    // Analytic: relative to the reference, each offset is a difference of two
+    // means of m readings (variance ≈ 2σ²/m, less with more clocks) and each
+    // skew a difference of two slopes (variance ≈ 2σ²/Sxx).
+    double sxx = 0, mean = 0;
+    std::vector<double> tau;
+    const Receptions& r = p.sim.receptions;
+    for (int64_t k = 0; k < r.size(); ++k) {
+      if (r.receiver[k] == i) tau.push_back(r.time[k].Minus(p.centres[i]));
+    }
+    for (double t : tau) mean += t / static_cast<double>(tau.size());
+    for (double t : tau) sxx += (t - mean) * (t - mean);
+    const double sd_skew_ppm = std::sqrt(2 * sigma * sigma / sxx) * 1e6;
+    // The offset at the centre also carries the skew error times the gap
+    // between the centre and the mean local time.
+    const double sd_offset = std::sqrt(2 * sigma * sigma / m) +
+                             std::abs(mean) * sd_skew_ppm * 1e-6;
+    EXPECT_NEAR(fit->values.value(i, ClockModel::kSkew), truth.skew_ppm,
+                5 * sd_skew_ppm)
+        << "clock " << i;
+    EXPECT_NEAR(fit->values.value(i, ClockModel::kOffset), truth.offset_ns,
+                5 * sd_offset)
+        << "clock " << i;
+    // Not a trivial solution: the skews are the simulated tens of ppm.
+    EXPECT_GT(fit->values.value(i, ClockModel::kSkew), -1000);
+  }
+  EXPECT_LT(fit->rms_residual, 2 * sigma);
+  EXPECT_GT(fit->rms_residual, 0.3 * sigma);
+}
+
+TEST(ClockFit, MeanGaugeIsTheMeanOfTheClocksAndPredictsTheSame) {
+  Problem p = Make(OneDomain());
+  ClockFitOptions ref;
+  ref.gauge = GaugePolicy::kReference;
+  Result<ClockFit> a = FitClocks(*p.model, p.pairs, ref);
+  Result<ClockFit> b = FitClocks(*p.model, p.pairs, {});
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_TRUE(b->components[0].reference.empty());
+  EXPECT_EQ(b->components[0].directions.size(), 2u);
+  double skew_sum = 0;
+  for (int i = 0; i < p.sim.options.clocks; ++i) {
+    skew_sum += b->values.value(i, ClockModel::kSkew);
+    EXPECT_EQ(b->values.status(i, ClockModel::kSkew), ParameterStatus::kEstimated);
+  }
+  EXPECT_NEAR(skew_sum, 0, 1e-6);
+  // Pair predictions are gauge-invariant up to the overall rate
+  // (residuals scale with β = 1 + O(ppm)).
+  const auto ea = p.model->Calibrate(p.pairs.pairs, a->values);
+  const auto eb = p.model->Calibrate(p.pairs.pairs, b->values);
+  for (size_t k = 0; k < ea.size(); ++k) {
+    EXPECT_NEAR(ea[k], eb[k], 1e-3 * (1 + std::abs(ea[k])));
+  }
+  // Mean correction zero at any time: Σ_i (offset_i + skew_i·(t − c_i)) = 0.
+  for (int64_t t : {p.centres[0], p.centres[0] + 30000000000}) {
+    double sum = 0;
+    for (int i = 0; i < p.sim.options.clocks; ++i) {
+      sum += b->values.value(i, ClockModel::kOffset) +
+             1e-6 * b->values.value(i, ClockModel::kSkew) *
+                 static_cast<double>(t - p.centres[i]);
+    }
+    EXPECT_NEAR(sum / p.sim.options.clocks, 0, 1e-4);
+  }
+  EXPECT_EQ(a->values.status(a->values.num_devices() > 0
+                                 ? p.sim.receptions.receivers.Find(
+                                       a->components[0].reference)
+                                 : 0,
+                             ClockModel::kSkew),
+            ParameterStatus::kGaugeFixed);
+}
+
+TEST(ClockFit, WithoutTheScaleGaugeLeastSquaresWouldStopEveryClock) {
+  // The homogeneous system is solved exactly by skew = −1e6 ppm, offset =
+  // −(centre difference): prove it, so that the pin is what prevents it.
+  Problem p = Make(OneDomain());
+  ParameterValues trivial = DefaultValues(*p.model, p.sim.options.clocks);
+  for (int i = 0; i < p.sim.options.clocks; ++i) {
+    trivial.value(i, ClockModel::kSkew) = -1e6;
+    trivial.value(i, ClockModel::kOffset) =
+        -static_cast<double>(p.centres[i] - p.centres[0]);
+  }
+  for (double e : p.model->Calibrate(p.pairs.pairs, trivial)) {
+    EXPECT_NEAR(e, 0, 1e-3);
+  }
+  Result<ClockFit> fit = FitClocks(*p.model, p.pairs, {});
+  ASSERT_TRUE(fit.ok());
+  for (int i = 0; i < p.sim.options.clocks; ++i) {
+    EXPECT_LT(std::abs(fit->values.value(i, ClockModel::kSkew)), 200);
+  }
+}
+
+TEST(ClockFit, PairReductionEqualsTheEventLeastSquaresWithEventTimes) {
+  // Independent dense solve with every event's global time as an unknown:
+  // unknowns o_1..o_{n-1}, s_1..s_{n-1} (clock 0 is the reference), T_e;
+  // rows  T_e − (t_ie − c_i) − o_i − s_i·1e-6·τ_ie = c_i − C  per reception.
+  ClockSimulationOptions o;
+  o.clocks = 6;
+  o.broadcasters = 2;
+  o.events = 15;
+  o.jitter_ns = 30;
+  o.seed = 11;
+  Problem p = Make(o);
+  const Receptions& r = p.sim.receptions;
+  const int n = o.clocks;
+  const int ne = r.num_events();
+  const int cols = 2 * (n - 1) + ne;
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(r.size(), cols);
+  Eigen::VectorXd b(r.size());
+  for (int64_t k = 0; k < r.size(); ++k) {
+    const int i = r.receiver[k];
+    const double tau = r.time[k].Minus(p.centres[i]);
+    // global = c_i + τ + o_i + s_i·1e-6·τ, relative to C = c_0.
+    a(k, 2 * (n - 1) + r.event[k]) = 1;
+    if (i > 0) {
+      a(k, i - 1) = -1;
+      a(k, n - 1 + i - 1) = -1e-6 * tau;
+    }
+    b(k) = static_cast<double>(p.centres[i] - p.centres[0]) + tau;
+  }
+  const Eigen::VectorXd x = a.colPivHouseholderQr().solve(b);
+  ClockFitOptions fo;
+  fo.gauge = GaugePolicy::kReference;
+  fo.reference = "c0";
+  Result<ClockFit> fit = FitClocks(*p.model, p.pairs, fo);
+  ASSERT_TRUE(fit.ok()) << fit.status().message();
+  for (int i = 1; i < n; ++i) {
+    EXPECT_NEAR(fit->values.value(i, ClockModel::kOffset), x(i - 1), 1e-4);
+    EXPECT_NEAR(fit->values.value(i, ClockModel::kSkew), x(n - 1 + i - 1), 1e-6);
+  }
+}
+
+TEST(ClockFit, OffsetOnlyClocks) {
+  ClockSimulationOptions o = OneDomain();
+  o.skew_sd_ppm = 0;
+  Problem p = Make(o, /*skew=*/false);
+  ClockFitOptions fo;
+  fo.gauge = GaugePolicy::kReference;
+  fo.reference = "c0";
+  for (Strategy s : {Strategy::kJoint, Strategy::kReference}) {
+    fo.strategy = s;
+    Result<ClockFit> fit = FitClocks(*p.model, p.pairs, fo);
+    ASSERT_TRUE(fit.ok()) << fit.status().message();
+    EXPECT_EQ(fit->components[0].directions.size(), 1u);
+    const double sd = std::sqrt(2.0 / o.events) * o.jitter_ns;
+    for (int i = 1; i < o.clocks; ++i) {
+      EXPECT_EQ(fit->values.status(i, ClockModel::kSkew), ParameterStatus::kFixed);
+      EXPECT_NEAR(fit->values.value(i, ClockModel::kOffset),
+                  TrueRelative(p, i, 0).offset_ns, 5 * sd)
+          << ToString(s) << " clock " << i;
+    }
+  }
+}
+
+TEST(ClockFit, ReferenceStrategyIsClassicRbsOnOneDomain) {
+  // Two clocks: the chained pairwise regression is the joint fit.
+  ClockSimulationOptions o = OneDomain();
+  o.clocks = 2;
+  Problem p = Make(o);
+  ClockFitOptions fo;
+  fo.gauge = GaugePolicy::kReference;
+  fo.reference = "c0";
+  Result<ClockFit> joint = FitClocks(*p.model, p.pairs, fo);
+  fo.strategy = Strategy::kReference;
+  Result<ClockFit> rbs = FitClocks(*p.model, p.pairs, fo);
+  ASSERT_TRUE(joint.ok() && rbs.ok());
+  EXPECT_NEAR(rbs->values.value(1, ClockModel::kOffset),
+              joint->values.value(1, ClockModel::kOffset), 1e-4);
+  EXPECT_NEAR(rbs->values.value(1, ClockModel::kSkew),
+              joint->values.value(1, ClockModel::kSkew), 1e-6);
+}
+
+// RMS over the clocks of the error of the relative offset (at each clock's
+// centre, clock c0 as global time) against the truth.
+double OffsetErrorRms(const Problem& p, const ClockFit& fit) {
+  double sum = 0;
+  for (int i = 1; i < p.sim.options.clocks; ++i) {
+    const double e =
+        fit.values.value(i, ClockModel::kOffset) - TrueRelative(p, i, 0).offset_ns;
+    sum += e * e;
+  }
+  return std::sqrt(sum / (p.sim.options.clocks - 1));
+}
+
+TEST(ClockCompare, JointNoWorseOnOneDomainAndBetterOnMultiHop) {
+  ClockSimulationOptions single = OneDomain();
+  ClockSimulationOptions multi;  // 5 domains on a line, gateways between
+  multi.clocks = 30;
+  multi.broadcasters = 5;
+  multi.events = 40;
+  multi.jitter_ns = 50;
+  multi.seed = 4;
+  for (const auto& o : {single, multi}) {
+    Problem p = Make(o);
+    // Held-out broadcasts: the synchronisation error of pairs.
+    Result<ClockComparison> c =
+        CompareClockStrategies(*p.model, p.sim.receptions, {});
+    ASSERT_TRUE(c.ok()) << c.status().message();
+    ASSERT_EQ(c->strategies.size(), 3u);
+    const StrategyComparison& none = c->strategies[0];
+    const StrategyComparison& rbs = c->strategies[1];
+    const StrategyComparison& joint = c->strategies[2];
+    EXPECT_GT(none.heldout.rms, 100 * rbs.heldout.rms) << "ms offsets";
+    ASSERT_TRUE(rbs.ok && joint.ok) << rbs.message << joint.message;
+    EXPECT_EQ(joint.heldout.evaluated, joint.heldout.total);
+    EXPECT_LE(joint.heldout.rms, rbs.heldout.rms * 1.0001);
+    EXPECT_LE(joint.truth_rms, rbs.truth_rms * 1.0001);
+    // Pairwise error of perfectly synchronised clocks is √2·σ per pair.
+    EXPECT_GT(joint.heldout.rms, 1.2 * o.jitter_ns);
+    EXPECT_LT(joint.heldout.rms, 2.0 * o.jitter_ns);
+    // The parameters themselves against the truth, all events fitted.
+    ClockFitOptions fo;
+    fo.gauge = GaugePolicy::kReference;
+    fo.reference = "c0";
+    Result<ClockFit> jf = FitClocks(*p.model, p.pairs, fo);
+    fo.strategy = Strategy::kReference;
+    Result<ClockFit> rf = FitClocks(*p.model, p.pairs, fo);
+    ASSERT_TRUE(jf.ok() && rf.ok());
+    const double ej = OffsetErrorRms(p, *jf), er = OffsetErrorRms(p, *rf);
+    EXPECT_LE(ej, er) << "one domain or multi-hop";
+    if (o.broadcasters > 1) {
+      EXPECT_LT(ej, 0.7 * er) << "multi-hop: joint " << ej << " ns, reference "
+                              << er << " ns";
+    }
+  }
+}
+
+TEST(ClockCompare, SummaryPercentileAndMean) {
+  std::vector<double> e;
+  for (int i = 1; i <= 100; ++i) e.push_back(i % 2 ? i : -i);
+  e.push_back(std::nan(""));
+  const SyncErrorSummary s = Summarize(e);
+  EXPECT_EQ(s.evaluated, 100);
+  EXPECT_EQ(s.total, 101);
+  EXPECT_DOUBLE_EQ(s.mean_abs, 50.5);
+  EXPECT_DOUBLE_EQ(s.p95, 95);
+  EXPECT_DOUBLE_EQ(s.max_abs, 100);
+  EXPECT_NEAR(s.rms, std::sqrt(338350.0 / 100), 1e-12);
+}
+
+}  // namespace
+}  // namespace macrocal::clock
