@@ -127,6 +127,13 @@ Result<ClockComparison> CompareClockStrategies(
           }
         }
         sc.truth_rms = std::sqrt(all2 / static_cast<double>(m));
+        double bias2 = 0, clocks = 0;
+        for (int32_t d = 0; d < r.receivers.size(); ++d) {
+          if (sc.clock_count[d] == 0) continue;
+          bias2 += sc.clock_mean[d] * sc.clock_mean[d];
+          clocks += 1;
+        }
+        sc.bias_rms = clocks > 0 ? std::sqrt(bias2 / clocks) : 0.0;
       }
     }
     out.strategies.push_back(std::move(sc));

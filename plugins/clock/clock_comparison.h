@@ -42,6 +42,9 @@ struct StrategyComparison {
   std::vector<double> clock_mean;  // signed mean of the same errors
   std::vector<int64_t> clock_count;
   double truth_rms = 0;  // over all held-out receptions
+  // RMS over the clocks of their mean error (the calibration error, with
+  // the jitter averaged down by the clock's number of receptions).
+  double bias_rms = 0;
   ClockFit fit;          // the fit on the training events
 };
 

@@ -47,9 +47,10 @@ nlohmann::ordered_json SummaryJson(const SyncErrorSummary& s) {
 
 std::string GaugeName(GaugePolicy gauge) {
   return gauge == GaugePolicy::kSumToZero
-             ? "mean of the clocks (sum-to-zero: sum of skews 0, mean "
-               "correction 0)"
-             : "reference clock (its offset and skew are 0)";
+             ? "mean of the clocks (sum-to-zero: mean skew 0 and mean "
+               "correction 0, per connected component)"
+             : "reference clock (its offset and skew are 0, per connected "
+               "component)";
 }
 
 std::string FitText(const ClockModel& model, const Receptions& r,
@@ -175,9 +176,11 @@ std::string ComparisonText(const ClockModel& model, const Receptions& r,
     }
     out << "all";
     for (const StrategyComparison& s : c.strategies) {
-      out << "\t" << (s.ok ? Num(s.truth_rms, "%.4g") : "-") << "\t";
+      out << "\t" << (s.ok ? Num(s.truth_rms, "%.4g") : "-") << "\t"
+          << (s.ok ? Num(s.bias_rms, "%.3g") : "-");
     }
-    out << "\n";
+    out << "\n(all: RMS over every held-out reception, and RMS over the "
+           "clocks of their mean error)\n";
   }
   return out.str();
 }
@@ -204,6 +207,7 @@ nlohmann::ordered_json ComparisonJson(const ClockModel& model,
           }
         }
         j["truth_rms"] = s.truth_rms;
+        j["clock_bias_rms"] = s.bias_rms;
         j["clock_truth_rms"] = per;
       }
       j["fit"] = FitJson(model, r, s.fit);

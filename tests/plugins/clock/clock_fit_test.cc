@@ -7,6 +7,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <iomanip>
 #include <numeric>
 
 #include "clock/clock_comparison.h"
@@ -292,7 +293,10 @@ TEST(ClockCompare, JointNoWorseOnOneDomainAndBetterOnMultiHop) {
     Result<ClockFit> rf = FitClocks(*p.model, p.pairs, fo);
     ASSERT_TRUE(jf.ok() && rf.ok());
     const double ej = OffsetErrorRms(p, *jf), er = OffsetErrorRms(p, *rf);
-    EXPECT_LE(ej, er) << "one domain or multi-hop";
+    // One complete domain: a balanced two-way layout, where the joint
+    // estimate of clock differences is the pairwise mean difference.
+    EXPECT_LE(ej, er * (1 + 1e-6))
+        << std::setprecision(12) << ej << " vs " << er;
     if (o.broadcasters > 1) {
       EXPECT_LT(ej, 0.7 * er) << "multi-hop: joint " << ej << " ns, reference "
                               << er << " ns";
