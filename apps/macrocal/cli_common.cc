@@ -31,7 +31,8 @@ int Fail(const std::string& command, const Status& status) {
 }
 
 void ModelFlags::Add(CLI::App* app) {
-  app->add_option("--model", model, "model (tof, clock)")->capture_default_str();
+  app->add_option("--model", model, "model (tof, clock)")
+      ->capture_default_str();
   app->add_option("--unit", unit,
                   "distance unit of measured and truth, a label (tof); time "
                   "unit ns or s (clock, default ns)")

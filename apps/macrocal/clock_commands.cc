@@ -40,7 +40,8 @@ Result<clock::ClockFitOptions> FitOptions(const ClockRunArgs& args) {
 }
 
 std::string Dump(const nlohmann::ordered_json& j) {
-  return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) +
+  return j.dump(2, ' ', false,
+                nlohmann::ordered_json::error_handler_t::replace) +
          "\n";
 }
 
@@ -100,8 +101,8 @@ int RunClockCompare(const ClockRunArgs& args) {
   }
   Result<Loaded> loaded = Load(args);
   if (!loaded.ok()) return Fail(cmd, loaded.status());
-  Result<clock::ClockComparison> c = clock::CompareClockStrategies(
-      *loaded->model, loaded->receptions, co);
+  Result<clock::ClockComparison> c =
+      clock::CompareClockStrategies(*loaded->model, loaded->receptions, co);
   if (!c.ok()) return Fail(cmd, c.status());
   const std::string content =
       args.format == "json"

@@ -119,7 +119,8 @@ void AddSimulateCommand(CLI::App& app, Action* run) {
                   "extra detection lag spread per cm of distance")
       ->capture_default_str();
   clock::ClockSimulationOptions& c = args->clock;
-  cmd->add_option("--clocks", c.clocks, "clocks (clock)")->capture_default_str();
+  cmd->add_option("--clocks", c.clocks, "clocks (clock)")
+      ->capture_default_str();
   cmd->add_option("--broadcasters", c.broadcasters,
                   "broadcasters on a line, one domain each (clock)")
       ->capture_default_str();

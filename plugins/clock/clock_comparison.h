@@ -45,7 +45,7 @@ struct StrategyComparison {
   // RMS over the clocks of their mean error (the calibration error, with
   // the jitter averaged down by the clock's number of receptions).
   double bias_rms = 0;
-  ClockFit fit;          // the fit on the training events
+  ClockFit fit;  // the fit on the training events
 };
 
 struct ClockComparisonOptions {

@@ -58,7 +58,8 @@ Result<ClockFit> FitReference(const ClockModel& model, const ClockPairs& cp,
   fit.values = DefaultValues(model, n);
   fit.pair_rows = p.size();
   for (int32_t d = 0; d < n; ++d) {
-    fit.values.set_status(d, ClockModel::kOffset, ParameterStatus::kUnidentified);
+    fit.values.set_status(d, ClockModel::kOffset,
+                          ParameterStatus::kUnidentified);
     fit.values.set_status(d, ClockModel::kSkew,
                           model.clock_options().skew
                               ? ParameterStatus::kUnidentified
@@ -110,10 +111,12 @@ Result<ClockFit> FitReference(const ClockModel& model, const ClockPairs& cp,
       }
     }
     fit.values.value(ref, ClockModel::kOffset) = 0;
-    fit.values.set_status(ref, ClockModel::kOffset, ParameterStatus::kGaugeFixed);
+    fit.values.set_status(ref, ClockModel::kOffset,
+                          ParameterStatus::kGaugeFixed);
     if (with_skew) {
       fit.values.value(ref, ClockModel::kSkew) = 0;
-      fit.values.set_status(ref, ClockModel::kSkew, ParameterStatus::kGaugeFixed);
+      fit.values.set_status(ref, ClockModel::kSkew,
+                            ParameterStatus::kGaugeFixed);
     }
     ComponentGauge cg;
     cg.component = static_cast<int32_t>(c);
@@ -152,7 +155,8 @@ Result<ClockFit> FitReference(const ClockModel& model, const ClockPairs& cp,
         // Pairwise regression: y = global by the parent − t_q against τ_q.
         double sw = 0, sx = 0, sy = 0;
         std::vector<std::array<double, 3>> pts;
-        for (int64_t i : edge_rows[{std::min(parent, q), std::max(parent, q)}]) {
+        for (int64_t i :
+             edge_rows[{std::min(parent, q), std::max(parent, q)}]) {
           const bool q_is_target = p.target[i] == q;
           const double tau_q = q_is_target ? p.value[i] : p.reference[i];
           const double tau_p = q_is_target ? p.reference[i] : p.value[i];
@@ -181,7 +185,8 @@ Result<ClockFit> FitReference(const ClockModel& model, const ClockPairs& cp,
                                   ParameterStatus::kEstimated);
           } else {
             if (++skew_held <= 5) {
-              skew_held_names += (skew_held > 1 ? ", " : "") + p.devices.name(q);
+              skew_held_names +=
+                  (skew_held > 1 ? ", " : "") + p.devices.name(q);
             }
             fit.values.set_status(q, ClockModel::kSkew, ParameterStatus::kHeld);
           }
@@ -210,9 +215,11 @@ Result<ClockFit> FitReference(const ClockModel& model, const ClockPairs& cp,
         model.NormalizeGauge(devices, &fit.values);
       } else {  // offsets only: mean offset 0
         double mean = 0;
-        for (int32_t d : devices) mean += fit.values.value(d, ClockModel::kOffset);
+        for (int32_t d : devices)
+          mean += fit.values.value(d, ClockModel::kOffset);
         mean /= static_cast<double>(devices.size());
-        for (int32_t d : devices) fit.values.value(d, ClockModel::kOffset) -= mean;
+        for (int32_t d : devices)
+          fit.values.value(d, ClockModel::kOffset) -= mean;
       }
       cg.reference.clear();
       cg.pinned.clear();

@@ -36,7 +36,7 @@ Result<Strategy> ParseStrategy(std::string_view name);
 struct ClockFitOptions {
   Strategy strategy = Strategy::kJoint;
   GaugePolicy gauge = GaugePolicy::kSumToZero;
-  std::string reference;  // reference clock id (empty: most receptions)
+  std::string reference;       // reference clock id (empty: most receptions)
   Loss loss = Loss::kSquared;  // joint only
 };
 

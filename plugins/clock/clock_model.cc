@@ -43,8 +43,9 @@ Result<std::unique_ptr<Model>> ClockModel::Create(const nlohmann::json& json) {
         options.centres[id] = c.get<int64_t>();
       }
     } else {
-      return InvalidArgument("clock model: unknown or mistyped option '" + key +
-                             "' (options: unit, skew, time_column, delay_column, centres)");
+      return InvalidArgument(
+          "clock model: unknown or mistyped option '" + key +
+          "' (options: unit, skew, time_column, delay_column, centres)");
     }
   }
   return std::unique_ptr<Model>(new ClockModel(std::move(options)));
@@ -65,10 +66,11 @@ PairColumns ClockModel::columns() const {
 std::vector<GaugeDirection> ClockModel::declared_gauge() const {
   std::vector<GaugeDirection> g = {{"offset + c", {1, 0}, false}};
   if (options_.skew) {
-    g.push_back({"global time x lambda (offset and 1 + skew of every clock "
-                 "scaled)",
-                 {0, 1},
-                 true});
+    g.push_back(
+        {"global time x lambda (offset and 1 + skew of every clock "
+         "scaled)",
+         {0, 1},
+         true});
   }
   return g;
 }
@@ -145,9 +147,9 @@ Status ClockModel::Linearize(const PairObservations& obs,
     c[1] = -1;
     c[2] = kPpm * tau_b;
     c[3] = -kPpm * tau_a;
-    rows->offset[i] =
-        static_cast<double>((*centre)[obs.target[i]] - (*centre)[obs.source[i]]) +
-        (tau_b - tau_a);
+    rows->offset[i] = static_cast<double>((*centre)[obs.target[i]] -
+                                          (*centre)[obs.source[i]]) +
+                      (tau_b - tau_a);
   }
   return Status::Ok();
 }
@@ -228,7 +230,8 @@ Result<std::unique_ptr<ClockModel>> BuildClockModel(
 double CorrectionAt(const ParameterValues& values, int32_t d, int64_t centre,
                     const ExactTime& t) {
   return values.value(d, ClockModel::kOffset) +
-         ClockModel::kPpm * values.value(d, ClockModel::kSkew) * t.Minus(centre);
+         ClockModel::kPpm * values.value(d, ClockModel::kSkew) *
+             t.Minus(centre);
 }
 
 }  // namespace macrocal::clock

@@ -88,9 +88,8 @@ class ClockModel : public Model {
   ReceptionColumns reception_columns() const;
   // Centres by device index of `devices`; fails naming a device without one.
   Result<std::vector<int64_t>> CentresFor(const DeviceRegistry& devices) const;
-  // Centres per device index of the model's last CentresFor registry is not
-  // kept: NormalizeGauge needs them by index, so the model keeps the registry
-  // order it was built for (BuildClockModel).
+  // NormalizeGauge gets device indices: the registry they index
+  // (BuildClockModel sets it to the receptions' receivers).
   void set_device_order(const DeviceRegistry& devices);
 
  private:

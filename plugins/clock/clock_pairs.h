@@ -20,8 +20,8 @@
 namespace macrocal::clock {
 
 struct ClockPairs {
-  PairObservations pairs;       // devices = the receptions' receivers
-  std::vector<int32_t> event;   // event of every pair row
+  PairObservations pairs;      // devices = the receptions' receivers
+  std::vector<int32_t> event;  // event of every pair row
 };
 
 // Pairs of the events with event_mask[e] != 0 (empty mask: every event);

@@ -16,9 +16,8 @@ std::string Num(double v, const char* format = "%.6g") {
 std::string Cell(const ParameterValues& v, int32_t d, int slot) {
   const ParameterStatus s = v.status(d, slot);
   if (s == ParameterStatus::kUnidentified) return "unidentified";
-  std::string text = Num(v.value(d, slot), slot == ClockModel::kOffset
-                                               ? "%.3f"
-                                               : "%.6f");
+  std::string text =
+      Num(v.value(d, slot), slot == ClockModel::kOffset ? "%.3f" : "%.6f");
   if (s != ParameterStatus::kEstimated) {
     text += std::string(" (") + ToString(s) + ")";
   }
@@ -64,8 +63,7 @@ std::string FitText(const ClockModel& model, const Receptions& r,
       << " clocks\n";
   out << "gauge: " << GaugeName(fit.gauge) << "\n";
   for (const ComponentGauge& g : fit.components) {
-    out << "  component " << g.component << " (" << g.num_devices
-        << " clocks)";
+    out << "  component " << g.component << " (" << g.num_devices << " clocks)";
     if (!g.reference.empty()) out << ": reference " << g.reference;
     for (const std::string& p : g.pinned) out << ", " << p;
     out << "\n";
@@ -77,8 +75,9 @@ std::string FitText(const ClockModel& model, const Receptions& r,
       << "]\n";
   const auto centres = model.CentresFor(r.receivers);
   for (int32_t d = 0; d < r.receivers.size(); ++d) {
-    out << r.receivers.name(d) << "\t" << Cell(fit.values, d, ClockModel::kOffset)
-        << "\t" << Cell(fit.values, d, ClockModel::kSkew) << "\t"
+    out << r.receivers.name(d) << "\t"
+        << Cell(fit.values, d, ClockModel::kOffset) << "\t"
+        << Cell(fit.values, d, ClockModel::kSkew) << "\t"
         << (centres.ok() ? std::to_string((*centres)[d]) : "?") << "\n";
   }
   out << "\nglobal = local + offset + skew*1e-6*(local - centre)\n";
@@ -94,29 +93,29 @@ nlohmann::ordered_json FitJson(const ClockModel& model, const Receptions& r,
     if (centres.ok()) c["centre"] = (*centres)[d];
     for (int s : {ClockModel::kOffset, ClockModel::kSkew}) {
       const auto& spec = model.parameters()[s];
-      nlohmann::ordered_json p = {{"unit", spec.unit},
-                                  {"status", ToString(fit.values.status(d, s))}};
+      nlohmann::ordered_json p = {
+          {"unit", spec.unit}, {"status", ToString(fit.values.status(d, s))}};
       if (fit.values.usable(d, s)) p["value"] = fit.values.value(d, s);
       c[spec.name] = p;
     }
     clocks.push_back(std::move(c));
   }
-  return {{"model", {{"name", "clock"}, {"options", model.options()}}},
-          {"convention",
-           "global = local + offset + skew*1e-6*(local - centre)"},
-          {"strategy", ToString(fit.strategy)},
-          {"gauge", ToString(fit.gauge)},
-          {"gauge_description", GaugeName(fit.gauge)},
-          {"components", ComponentsJson(fit)},
-          {"fit",
-           {{"events", r.num_events()},
-            {"receptions", r.size()},
-            {"pairs", fit.pair_rows},
-            {"unknowns", fit.unknowns},
-            {"rms_pair_residual", fit.rms_residual},
-            {"backend", fit.backend}}},
-          {"notes", fit.notes},
-          {"clocks", clocks}};
+  return {
+      {"model", {{"name", "clock"}, {"options", model.options()}}},
+      {"convention", "global = local + offset + skew*1e-6*(local - centre)"},
+      {"strategy", ToString(fit.strategy)},
+      {"gauge", ToString(fit.gauge)},
+      {"gauge_description", GaugeName(fit.gauge)},
+      {"components", ComponentsJson(fit)},
+      {"fit",
+       {{"events", r.num_events()},
+        {"receptions", r.size()},
+        {"pairs", fit.pair_rows},
+        {"unknowns", fit.unknowns},
+        {"rms_pair_residual", fit.rms_residual},
+        {"backend", fit.backend}}},
+      {"notes", fit.notes},
+      {"clocks", clocks}};
 }
 
 std::string ComparisonText(const ClockModel& model, const Receptions& r,
@@ -133,21 +132,22 @@ std::string ComparisonText(const ClockModel& model, const Receptions& r,
       << "); synchronisation error = global time of clock b - of clock a for "
          "one event, over every pair of receivers of an event\n\n";
   char line[256];
-  std::snprintf(line, sizeof(line), "%-10s %10s %10s %10s | %10s %10s %10s %10s %9s",
-                "strategy", "train mean", "RMS", "p95", "held mean", "RMS",
-                "p95", "max", "pairs");
+  std::snprintf(line, sizeof(line),
+                "%-10s %10s %10s %10s | %10s %10s %10s %10s %9s", "strategy",
+                "train mean", "RMS", "p95", "held mean", "RMS", "p95", "max",
+                "pairs");
   out << line << "\n";
   for (const StrategyComparison& s : c.strategies) {
     if (!s.ok) {
       out << ToString(s.strategy) << ": failed: " << s.message << "\n";
       continue;
     }
-    std::snprintf(line, sizeof(line),
-                  "%-10s %10.4g %10.4g %10.4g | %10.4g %10.4g %10.4g %10.4g %9lld",
-                  ToString(s.strategy), s.train.mean_abs, s.train.rms,
-                  s.train.p95, s.heldout.mean_abs, s.heldout.rms,
-                  s.heldout.p95, s.heldout.max_abs,
-                  static_cast<long long>(s.heldout.evaluated));
+    std::snprintf(
+        line, sizeof(line),
+        "%-10s %10.4g %10.4g %10.4g | %10.4g %10.4g %10.4g %10.4g %9lld",
+        ToString(s.strategy), s.train.mean_abs, s.train.rms, s.train.p95,
+        s.heldout.mean_abs, s.heldout.rms, s.heldout.p95, s.heldout.max_abs,
+        static_cast<long long>(s.heldout.evaluated));
     out << line;
     if (s.heldout.evaluated < s.heldout.total) {
       out << "  (" << s.heldout.total - s.heldout.evaluated

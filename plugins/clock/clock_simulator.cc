@@ -69,7 +69,8 @@ Result<ClockSimulation> SimulateClocks(const ClockSimulationOptions& o) {
     sim.skew_ppm.push_back(o.skew_sd_ppm * normal(rng));
   }
   Receptions& r = sim.receptions;
-  for (int i = 0; i < o.clocks; ++i) r.receivers.Intern("c" + std::to_string(i));
+  for (int i = 0; i < o.clocks; ++i)
+    r.receivers.Intern("c" + std::to_string(i));
   struct Event {
     long double time;
     int broadcaster;
@@ -77,10 +78,10 @@ Result<ClockSimulation> SimulateClocks(const ClockSimulationOptions& o) {
   std::vector<Event> events;
   for (int k = 0; k < o.broadcasters; ++k) {
     for (int m = 0; m < o.events; ++m) {
-      events.push_back({static_cast<long double>(o.start_ns) +
-                            static_cast<long double>(uniform(rng) *
-                                                     o.duration_s * 1e9),
-                        k});
+      events.push_back(
+          {static_cast<long double>(o.start_ns) +
+               static_cast<long double>(uniform(rng) * o.duration_s * 1e9),
+           k});
     }
   }
   std::sort(events.begin(), events.end(),
@@ -123,11 +124,11 @@ std::string SimulationToCsv(const ClockSimulation& sim) {
 std::string TrueClocksJson(const ClockSimulation& sim) {
   nlohmann::ordered_json clocks = nlohmann::ordered_json::array();
   for (size_t i = 0; i < sim.offset_ns.size(); ++i) {
-    clocks.push_back({{"clock", sim.receptions.receivers.name(
-                                    static_cast<int32_t>(i))},
-                      {"offset_at_local_zero_ns", sim.offset_ns[i]},
-                      {"skew_ppm", sim.skew_ppm[i]},
-                      {"position", sim.position[i]}});
+    clocks.push_back(
+        {{"clock", sim.receptions.receivers.name(static_cast<int32_t>(i))},
+         {"offset_at_local_zero_ns", sim.offset_ns[i]},
+         {"skew_ppm", sim.skew_ppm[i]},
+         {"position", sim.position[i]}});
   }
   nlohmann::ordered_json j = {
       {"model", "clock"},

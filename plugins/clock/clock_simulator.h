@@ -25,8 +25,8 @@ namespace macrocal::clock {
 struct ClockSimulationOptions {
   int clocks = 24;
   int broadcasters = 4;
-  int events = 60;           // per broadcaster
-  double range = 0.75;       // hearing range, in broadcaster spacings
+  int events = 60;      // per broadcaster
+  double range = 0.75;  // hearing range, in broadcaster spacings
   double offset_sd_ns = 1e6;
   double skew_sd_ppm = 20;
   double jitter_ns = 50;
@@ -36,10 +36,10 @@ struct ClockSimulationOptions {
 };
 
 struct ClockSimulation {
-  Receptions receptions;              // with truth
-  std::vector<double> offset_ns;      // true, global at local time 0
-  std::vector<double> skew_ppm;       // true
-  std::vector<double> position;       // on the line
+  Receptions receptions;          // with truth
+  std::vector<double> offset_ns;  // true, global at local time 0
+  std::vector<double> skew_ppm;   // true
+  std::vector<double> position;   // on the line
   ClockSimulationOptions options;
 };
 

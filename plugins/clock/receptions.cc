@@ -55,7 +55,8 @@ Result<ExactTime> ParseExactTime(std::string_view text,
   if (i != text.size()) return bad("is not a number");
   if (int_end - int_begin > 18) return bad("is out of range (over 18 digits)");
   int64_t whole = 0;
-  for (size_t k = int_begin; k < int_end; ++k) whole = whole * 10 + (text[k] - '0');
+  for (size_t k = int_begin; k < int_end; ++k)
+    whole = whole * 10 + (text[k] - '0');
   double fraction = 0;
   // Digits from the last: each step is one correctly rounded operation.
   for (size_t k = frac_end; k > frac_begin; --k) {
@@ -108,7 +109,8 @@ Result<Receptions> ReadReceptions(const CsvTable& table,
   for (int64_t row = 0; row < table.num_rows(); ++row) {
     const std::string_view ev = table.Field(row, *ce);
     const std::string_view rx = table.Field(row, *cr);
-    if (ev.empty()) return InvalidInput(table.Where(row, *ce) + ": empty event id");
+    if (ev.empty())
+      return InvalidInput(table.Where(row, *ce) + ": empty event id");
     if (rx.empty()) {
       return InvalidInput(table.Where(row, *cr) + ": empty receiver id");
     }
@@ -158,7 +160,8 @@ Result<Receptions> ReadReceptions(const CsvTable& table,
   }
   std::vector<int32_t> heard(r.event_names.size(), 0);
   for (int32_t e : r.event) ++heard[e];
-  if (std::none_of(heard.begin(), heard.end(), [](int32_t k) { return k >= 2; })) {
+  if (std::none_of(heard.begin(), heard.end(),
+                   [](int32_t k) { return k >= 2; })) {
     return InvalidInput(table.name() +
                         ": no event is heard by two receivers; clocks can "
                         "only be compared through common events");
@@ -175,8 +178,8 @@ std::vector<int64_t> MedianCentres(const Receptions& receptions) {
   for (size_t d = 0; d < wholes.size(); ++d) {
     auto& w = wholes[d];
     if (w.empty()) continue;
-    std::nth_element(w.begin(), w.begin() + static_cast<ptrdiff_t>(w.size() / 2),
-                     w.end());
+    std::nth_element(w.begin(),
+                     w.begin() + static_cast<ptrdiff_t>(w.size() / 2), w.end());
     centre[d] = w[w.size() / 2];
   }
   return centre;

@@ -48,16 +48,17 @@ class ClockCli : public ::testing::Test {
 
 TEST_F(ClockCli, SimulateFitCompare) {
   const std::string csv = Path("clk.csv");
-  CliRun s = Cli("simulate clock --seed 7 --clocks 10 --broadcasters 2 "
-              "--events 30 -o " +
-                  csv + " --truth-params " + Path("truth.json"),
-              dir_.string());
+  CliRun s =
+      Cli("simulate clock --seed 7 --clocks 10 --broadcasters 2 "
+          "--events 30 -o " +
+              csv + " --truth-params " + Path("truth.json"),
+          dir_.string());
   ASSERT_EQ(s.code, 0) << s.err;
   const auto truth = nlohmann::json::parse(Slurp(Path("truth.json")));
   EXPECT_EQ(truth["clocks"].size(), 10u);
-  CliRun f = Cli("fit --model clock --method joint -o " + Path("p.json") + " " +
-                  csv,
-              dir_.string());
+  CliRun f =
+      Cli("fit --model clock --method joint -o " + Path("p.json") + " " + csv,
+          dir_.string());
   ASSERT_EQ(f.code, 0) << f.err;
   const auto j = nlohmann::json::parse(Slurp(Path("p.json")));
   EXPECT_EQ(j["strategy"], "joint");
@@ -65,19 +66,20 @@ TEST_F(ClockCli, SimulateFitCompare) {
   EXPECT_EQ(j["clocks"].size(), 10u);
   EXPECT_EQ(j["clocks"][0]["skew"]["unit"], "ppm");
   EXPECT_EQ(j["clocks"][0]["offset"]["unit"], "ns");
-  CliRun t = Cli("fit --model clock --method reference --gauge reference "
-              "--reference c3 " +
-                  csv,
-              dir_.string());
+  CliRun t =
+      Cli("fit --model clock --method reference --gauge reference "
+          "--reference c3 " +
+              csv,
+          dir_.string());
   ASSERT_EQ(t.code, 0) << t.err;
   EXPECT_NE(t.out.find("reference c3"), std::string::npos) << t.out;
   EXPECT_NE(t.out.find("skew[c3] = 0"), std::string::npos) << t.out;
   CliRun c = Cli("compare --model clock --format json " + csv, dir_.string());
   ASSERT_EQ(c.code, 0) << c.err;
   const auto cj = nlohmann::json::parse(c.out);
-  EXPECT_LE(cj["strategies"]["joint"]["heldout"]["rms"].get<double>(),
-            cj["strategies"]["reference"]["heldout"]["rms"].get<double>() *
-                1.0001);
+  EXPECT_LE(
+      cj["strategies"]["joint"]["heldout"]["rms"].get<double>(),
+      cj["strategies"]["reference"]["heldout"]["rms"].get<double>() * 1.0001);
 }
 
 TEST_F(ClockCli, BadInputNamesFileLineColumnAndExitsTwo) {

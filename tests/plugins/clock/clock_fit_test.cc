@@ -91,8 +91,8 @@ TEST(ClockFit, JointRecoversOffsetsAndSkewsWithinTheNoiseLevel) {
     const double sd_skew_ppm = std::sqrt(2 * sigma * sigma / sxx) * 1e6;
     // The offset at the centre also carries the skew error times the gap
     // between the centre and the mean local time.
-    const double sd_offset = std::sqrt(2 * sigma * sigma / m) +
-                             std::abs(mean) * sd_skew_ppm * 1e-6;
+    const double sd_offset =
+        std::sqrt(2 * sigma * sigma / m) + std::abs(mean) * sd_skew_ppm * 1e-6;
     EXPECT_NEAR(fit->values.value(i, ClockModel::kSkew), truth.skew_ppm,
                 5 * sd_skew_ppm)
         << "clock " << i;
@@ -118,7 +118,8 @@ TEST(ClockFit, MeanGaugeIsTheMeanOfTheClocksAndPredictsTheSame) {
   double skew_sum = 0;
   for (int i = 0; i < p.sim.options.clocks; ++i) {
     skew_sum += b->values.value(i, ClockModel::kSkew);
-    EXPECT_EQ(b->values.status(i, ClockModel::kSkew), ParameterStatus::kEstimated);
+    EXPECT_EQ(b->values.status(i, ClockModel::kSkew),
+              ParameterStatus::kEstimated);
   }
   EXPECT_NEAR(skew_sum, 0, 1e-6);
   // Pair predictions are gauge-invariant up to the overall rate
@@ -202,7 +203,8 @@ TEST(ClockFit, PairReductionEqualsTheEventLeastSquaresWithEventTimes) {
   ASSERT_TRUE(fit.ok()) << fit.status().message();
   for (int i = 1; i < n; ++i) {
     EXPECT_NEAR(fit->values.value(i, ClockModel::kOffset), x(i - 1), 1e-4);
-    EXPECT_NEAR(fit->values.value(i, ClockModel::kSkew), x(n - 1 + i - 1), 1e-6);
+    EXPECT_NEAR(fit->values.value(i, ClockModel::kSkew), x(n - 1 + i - 1),
+                1e-6);
   }
 }
 
@@ -220,7 +222,8 @@ TEST(ClockFit, OffsetOnlyClocks) {
     EXPECT_EQ(fit->components[0].directions.size(), 1u);
     const double sd = std::sqrt(2.0 / o.events) * o.jitter_ns;
     for (int i = 1; i < o.clocks; ++i) {
-      EXPECT_EQ(fit->values.status(i, ClockModel::kSkew), ParameterStatus::kFixed);
+      EXPECT_EQ(fit->values.status(i, ClockModel::kSkew),
+                ParameterStatus::kFixed);
       EXPECT_NEAR(fit->values.value(i, ClockModel::kOffset),
                   TrueRelative(p, i, 0).offset_ns, 5 * sd)
           << ToString(s) << " clock " << i;
@@ -251,8 +254,8 @@ TEST(ClockFit, ReferenceStrategyIsClassicRbsOnOneDomain) {
 double OffsetErrorRms(const Problem& p, const ClockFit& fit) {
   double sum = 0;
   for (int i = 1; i < p.sim.options.clocks; ++i) {
-    const double e =
-        fit.values.value(i, ClockModel::kOffset) - TrueRelative(p, i, 0).offset_ns;
+    const double e = fit.values.value(i, ClockModel::kOffset) -
+                     TrueRelative(p, i, 0).offset_ns;
     sum += e * e;
   }
   return std::sqrt(sum / (p.sim.options.clocks - 1));
@@ -298,8 +301,8 @@ TEST(ClockCompare, JointNoWorseOnOneDomainAndBetterOnMultiHop) {
     EXPECT_LE(ej, er * (1 + 1e-6))
         << std::setprecision(12) << ej << " vs " << er;
     if (o.broadcasters > 1) {
-      EXPECT_LT(ej, 0.7 * er) << "multi-hop: joint " << ej << " ns, reference "
-                              << er << " ns";
+      EXPECT_LT(ej, 0.7 * er)
+          << "multi-hop: joint " << ej << " ns, reference " << er << " ns";
     }
   }
 }

@@ -32,11 +32,13 @@ TEST(ParseExactTime, SignsExponentsAndErrors) {
   Result<ExactTime> dot = ParseExactTime(".5", "w", "time");
   ASSERT_TRUE(dot.ok());
   EXPECT_EQ(dot->whole, 0);
-  for (const char* bad : {"", "12a", "1.2.3", "-", ".", "nan", "1234567890123456789012"}) {
+  for (const char* bad :
+       {"", "12a", "1.2.3", "-", ".", "nan", "1234567890123456789012"}) {
     Result<ExactTime> r = ParseExactTime(bad, "file.csv:4:3 (time)", "time");
     ASSERT_FALSE(r.ok()) << bad;
     EXPECT_EQ(r.status().code(), StatusCode::kInvalidInput);
-    EXPECT_NE(r.status().message().find("file.csv:4:3 (time)"), std::string::npos)
+    EXPECT_NE(r.status().message().find("file.csv:4:3 (time)"),
+              std::string::npos)
         << r.status().message();
   }
 }
@@ -93,8 +95,8 @@ TEST(ReadReceptions, BadInputNamesFileLineAndColumn) {
               "listed twice");
   ExpectError("event,receiver,time,weight\ne1,a,1,1\ne1,b,2,0\n", "rx.csv:3:4",
               "must be > 0");
-  ExpectError("event,receiver,time,delay\ne1,a,1,nan\ne1,b,2,0\n",
-              "rx.csv:2:4", "not finite");
+  ExpectError("event,receiver,time,delay\ne1,a,1,nan\ne1,b,2,0\n", "rx.csv:2:4",
+              "not finite");
   ExpectError("event,receiver\ne1,a\n", "rx.csv:1", "missing column 'time'");
   ExpectError("event,receiver,time\ne1,,1\n", "rx.csv:2:2", "empty receiver");
   ExpectError("event,receiver,time\ne1,a,1\ne2,b,2\n", "rx.csv",
