@@ -103,6 +103,10 @@ int RunFit(const FitArgs& args) {
   Result<nlohmann::json> options = args.model.ToJson();
   if (!options.ok()) return Fail(cmd, options.status());
   if (args.model.model == "clock") {  // receptions, not pairs
+    if (!args.residuals.empty() || !args.reference_receiver.empty()) {
+      return Fail(cmd, InvalidArgument("--residuals and --reference-receiver "
+                                       "are not available for --model clock"));
+    }
     ClockRunArgs c;
     c.model_options = *options;
     c.strategies = {args.method};
