@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "cli_common.h"
+#include "clock_commands.h"
 #include "constraint_flags.h"
 #include "commands.h"
 #include "macrocal/atomic_file.h"
@@ -124,6 +125,22 @@ int RunFit(const FitArgs& args) {
   const char* cmd = "fit";
   Result<nlohmann::json> options = args.model.ToJson();
   if (!options.ok()) return Fail(cmd, options.status());
+  if (args.model.model == "clock") {  // receptions, not pairs
+    if (!args.residuals.empty() || !args.reference_receiver.empty()) {
+      return Fail(cmd, InvalidArgument("--residuals and --reference-receiver "
+                                       "are not available for --model clock"));
+    }
+    ClockRunArgs c;
+    c.model_options = *options;
+    c.strategies = {args.method};
+    c.gauge = args.gauge;
+    c.reference = args.reference;
+    c.loss = args.loss;
+    c.input = args.input;
+    c.output = args.output;
+    c.format = args.format;
+    return RunClockFit(c);
+  }
   Result<std::unique_ptr<Model>> model =
       CreateModel(args.model.model, *options);
   if (!model.ok()) return Fail(cmd, model.status());
@@ -219,7 +236,8 @@ void AddFitCommand(CLI::App& app, Action* run) {
       "fit", "estimate every device's calibration parameters");
   args->model.Add(cmd);
   cmd->add_option("--method", args->method,
-                  "none, uniform, iterative, mean or joint")
+                  "none, uniform, iterative, mean or joint; clock: reference "
+                  "or joint")
       ->capture_default_str();
   cmd->add_option("--gauge", args->gauge, "reference or sum-to-zero")
       ->capture_default_str();
