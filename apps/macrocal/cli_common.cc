@@ -31,7 +31,7 @@ int Fail(const std::string& command, const Status& status) {
 }
 
 void ModelFlags::Add(CLI::App* app) {
-  app->add_option("--model", model, "model (tof)")->capture_default_str();
+  app->add_option("--model", model, "model (tof, rssi)")->capture_default_str();
   app->add_option("--unit", unit,
                   "distance unit of measured and truth, a label (tof)")
       ->capture_default_str();

@@ -56,7 +56,7 @@ std::string TextReport(const Model& model, const PairObservations& obs,
                 static_cast<long long>(st.unknowns),
                 static_cast<long long>(st.gauge_constraints),
                 static_cast<long long>(st.degrees_of_freedom), st.rms_residual,
-                model.calibrated_unit().c_str());
+                model.residual_unit().c_str());
   out << line;
   std::snprintf(line, sizeof(line),
                 "chi2 %.6g on %lld degrees of freedom (chi2/dof %.4g)\n",
@@ -68,7 +68,7 @@ std::string TextReport(const Model& model, const PairObservations& obs,
                   "robust loss %s: %d reweighting iterations, robust scale "
                   "%.4g %s, %lld observations down-weighted below 0.5\n",
                   ToString(r.loss), st.irls_iterations, st.robust_scale,
-                  model.calibrated_unit().c_str(),
+                  model.residual_unit().c_str(),
                   static_cast<long long>(st.downweighted));
     out << line;
   }
@@ -176,7 +176,7 @@ int RunFit(const FitArgs& args) {
     std::cerr << "macrocal fit: " << ToString(*method) << " on " << obs.size()
               << " observations, " << obs.devices.size() << " devices; RMS "
               << "residual " << FormatDouble(result->statistics.rms_residual)
-              << " " << (*model)->calibrated_unit() << " -> " << args.output
+              << " " << (*model)->residual_unit() << " -> " << args.output
               << "\n";
     for (const std::string& note : result->notes) {
       std::cerr << "macrocal fit: note: " << note << "\n";

@@ -207,6 +207,7 @@ void StageSolver::BuildMapping(const Stage& stage) {
         mapping_.Tie(d, group[0], d, group[i]);
       }
     }
+    for (int s : constraints.shared_slots) mapping_.Tie(0, s, d, s);
     for (int s = 0; s < num_slots_; ++s) {
       switch (stage.role[specs_[s].role]) {
         case RoleTreatment::kFree:
@@ -399,9 +400,24 @@ void StageSolver::AnalyseLocalIdentifiability() {
 
 Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
   const int32_t n = mapping_.num_unknowns();
+  const std::vector<GaugeDirection> declared = model_.declared_gauge();
+  // A shared unknown joins its devices into one component only if a declared
+  // direction moves it: a shared slot no direction touches (a network-wide
+  // constant) leaves each piece of the network its own gauge.
+  std::vector<uint8_t> slot_in_gauge(num_slots_, 0);
+  for (const GaugeDirection& g : declared) {
+    for (int s = 0; s < num_slots_; ++s)
+      slot_in_gauge[s] |= g.coefficients[s] != 0.0;
+  }
   std::vector<std::pair<int32_t, int32_t>> extra;
   for (int32_t u = 0; u < n; ++u) {
     if (mapping_.owner(u) >= 0) continue;
+    bool moved = false;
+    for (const int64_t* k = mapping_.members_begin(u);
+         k != mapping_.members_end(u); ++k) {
+      moved |= slot_in_gauge[*k % num_slots_] != 0;
+    }
+    if (!moved) continue;
     const int32_t first =
         static_cast<int32_t>(*mapping_.members_begin(u) / num_slots_);
     for (const int64_t* k = mapping_.members_begin(u);
@@ -414,7 +430,6 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
   extra.erase(std::unique(extra.begin(), extra.end()), extra.end());
   const ObservationGraph graph(obs_, row_used_, extra);
   const auto components = graph.Components();
-  const std::vector<GaugeDirection> declared = model_.declared_gauge();
 
   // Holds per device, to correct directions through held parameters.
   std::vector<std::vector<const Hold*>> holds_of(num_devices_ + 1);

@@ -100,7 +100,7 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
               {"irls_iterations", st.irls_iterations},
               {"robust_scale", st.robust_scale},
               {"downweighted", st.downweighted},
-              {"residual_unit", model.calibrated_unit()},
+              {"residual_unit", model.residual_unit()},
               {"backend", st.backend},
               {"stages", result.stages},
               {"notes", result.notes}};

@@ -1,5 +1,6 @@
 #include "builtin/builtin_models.h"
 
+#include "ranging/rssi_model.h"
 #include "ranging/tof_model.h"
 
 namespace macrocal {
@@ -9,6 +10,11 @@ void RegisterBuiltinModels(ModelRegistry& registry) {
       "tof",
       "time-of-flight ranging: d* = B_T + B_R + (G_T + G_R) d (paper eq. 7)",
       &ranging::TofModel::Create);
+  (void)registry.Register(
+      "rssi",
+      "received signal strength: RSSI = P_T + G_R - 10 eta log10(d*) (dBm, "
+      "m); calibrated value: the distance estimate",
+      &ranging::RssiModel::Create);
 }
 
 const ModelRegistry& BuiltinModels() {

@@ -51,6 +51,10 @@ struct GaugeDirection {
 struct ParameterConstraints {
   std::vector<std::vector<int>> tied_slots;  // groups of slots forced equal
   std::vector<int> fixed_slots;              // held at their default value
+  // Slots with one value for all devices (one unknown shared by the whole
+  // network, e.g. a propagation constant). A stage that fixes the slot for
+  // any device fixes it for all.
+  std::vector<int> shared_slots;
 };
 
 // How a pair observation is laid out in a CSV file.
@@ -103,6 +107,10 @@ class Model {
       const ParameterValues& values) const = 0;
   // The unit of a calibrated reading (e.g. "m").
   virtual std::string calibrated_unit() const = 0;
+  // The unit of the fit's residuals (prediction − target), when the model is
+  // fitted to something other than its calibrated value (e.g. "dB" for a
+  // model fitted to readings in dBm whose calibrated value is a distance).
+  virtual std::string residual_unit() const { return calibrated_unit(); }
 
   int num_parameters() const { return static_cast<int>(parameters().size()); }
   int SlotIndex(const std::string& parameter_name) const;
