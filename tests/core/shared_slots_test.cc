@@ -152,14 +152,31 @@ TEST(SharedSlots, RoleWiseMethodsFixOrFreeTheSharedSlotAsItsRole) {
     }
   }
   // Iterative stage 1: each dst device sees the reference src once, so the
-  // shared k and the b of every dst are not separable; the rank check says
-  // so, naming the shared parameter.
+  // shared k and the b of every dst are not separable (each device block and
+  // the shared block alone are fine; their Schur complement is singular): k
+  // is held at its default with a note, and every b takes the correction.
   CalibrationOptions o;
   o.method = Method::kIterative;
   Result<CalibrationResult> fit = Calibrate(model, obs, o);
-  ASSERT_FALSE(fit.ok());
-  EXPECT_EQ(fit.status().code(), StatusCode::kUnidentifiable);
-  EXPECT_THAT(fit.status().message(), HasSubstr("all devices"));
+  ASSERT_TRUE(fit.ok()) << fit.status().message();
+  for (int d = 0; d < 8; ++d) {
+    EXPECT_EQ(fit->values.value(d, 2), 1.0);
+    EXPECT_EQ(fit->values.status(d, 2), ParameterStatus::kHeld);
+  }
+  bool noted = false;
+  for (const std::string& note : fit->notes) {
+    noted |= note.find(
+                 "cannot separate k[all devices] from the parameters "
+                 "of the individual devices") != std::string::npos;
+  }
+  EXPECT_TRUE(noted) << ::testing::PrintToString(fit->notes);
+  // Stage 1 is then exact for the receivers of the reference (device 0,
+  // which has the most src rows): b[r] = value − a[0] − k·x of that row.
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    if (obs.source[i] != 0) continue;
+    EXPECT_NEAR(fit->values.value(obs.target[i], 1),
+                obs.value[i] - 0.0 - 1.0 * obs.reference[i], 1e-9);
+  }
 }
 
 }  // namespace

@@ -232,9 +232,8 @@ TEST(RssiModel, EveryMethodRunsAndJointIsBest) {
   so.shadowing_db = 1.0;
   so.seed = 3;
   const RssiSimulation sim = SimulateRssi(so);
-  // Iterative sees each receiver at one distance: it needs η per receiver
-  // (held there at its default) or fixed; a single global η is not
-  // determined by its first stage.
+  // Iterative sees each receiver at one distance: η per receiver is held at
+  // its default there.
   const RssiModel per = PerReceiver();
   ComparisonOptions co;
   Result<std::vector<MethodComparison>> rows =
@@ -250,13 +249,27 @@ TEST(RssiModel, EveryMethodRunsAndJointIsBest) {
   EXPECT_LT(joint, 0.5 * none);
   EXPECT_LT(joint, (*rows)[1].train.avg_rel_error);  // uniform
   EXPECT_LT(joint, (*rows)[3].train.avg_rel_error);  // mean
-  // With a global η iterative fails with a message naming the exponent.
+  // With a global η, iterative's first stage sees every receiver at one
+  // distance: η is held at its default (noted) and the result is that of
+  // η fixed at 2.
   CalibrationOptions it;
   it.method = Method::kIterative;
   Result<CalibrationResult> g = Calibrate(Global(), sim.observations, it);
-  ASSERT_FALSE(g.ok());
-  EXPECT_EQ(g.status().code(), StatusCode::kUnidentifiable);
-  EXPECT_THAT(g.status().message(), HasSubstr("exponent[all devices]"));
+  ASSERT_TRUE(g.ok()) << g.status().message();
+  RssiOptions fixed_options;
+  fixed_options.exponent = ExponentMode::kFixed;
+  Result<CalibrationResult> f =
+      Calibrate(RssiModel(fixed_options), sim.observations, it);
+  ASSERT_TRUE(f.ok()) << f.status().message();
+  for (int d = 0; d < so.devices; ++d) {
+    EXPECT_EQ(g->values.value(d, S::kExponent), 2.0);
+    EXPECT_EQ(g->values.status(d, S::kExponent), ParameterStatus::kHeld);
+    for (int s : {S::kTxPower, S::kRxGain}) {
+      EXPECT_NEAR(g->values.value(d, s), f->values.value(d, s), 1e-9);
+    }
+  }
+  EXPECT_THAT(::testing::PrintToString(g->notes),
+              HasSubstr("cannot separate exponent[all devices]"));
   for (Method m : {Method::kUniform, Method::kMean, Method::kJoint}) {
     it.method = m;
     EXPECT_TRUE(Calibrate(Global(), sim.observations, it).ok()) << ToString(m);

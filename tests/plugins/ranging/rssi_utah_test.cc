@@ -40,11 +40,11 @@ Result<CsvTable> Select(const std::string& phase, int channel) {
 }
 
 struct Figures {
-  MethodComparison none, uniform, mean, joint;
+  MethodComparison none, uniform, iterative, mean, joint;
 };
 
 // compare --model rssi --option channel=C --option tx_power=4.5 [--option
-// output=rss] [--option swap_direction=true] --methods none,uniform,mean,joint
+// output=rss] [--option swap_direction=true]
 Figures Compare(int channel, bool rss, bool swap) {
   Result<CsvTable> table = Select("calibration", channel);
   EXPECT_TRUE(table.ok()) << table.status().message();
@@ -60,7 +60,7 @@ Figures Compare(int channel, bool rss, bool swap) {
   EXPECT_EQ(obs->size(), 2976);
   EXPECT_EQ(obs->devices.size(), 32);
   ComparisonOptions co;
-  co.methods = {Method::kNone, Method::kUniform, Method::kMean, Method::kJoint};
+  co.methods = AllMethods();
   Result<std::vector<MethodComparison>> rows =
       CompareMethods(**model, *obs, co);
   EXPECT_TRUE(rows.ok()) << rows.status().message();
@@ -69,7 +69,7 @@ Figures Compare(int channel, bool rss, bool swap) {
     EXPECT_EQ(r.failed_folds, 0);
     EXPECT_EQ(r.heldout.coverage(), 1.0);
   }
-  return {(*rows)[0], (*rows)[1], (*rows)[2], (*rows)[3]};
+  return {(*rows)[0], (*rows)[1], (*rows)[2], (*rows)[3], (*rows)[4]};
 }
 
 TEST(RssiUtahOffice, Channel11TableOfDocs) {
@@ -86,6 +86,9 @@ TEST(RssiUtahOffice, Channel11TableOfDocs) {
   EXPECT_NEAR(rss.uniform.heldout.rmse, 6.947, 0.005);
   EXPECT_NEAR(rss.mean.heldout.rmse, 6.777, 0.005);
   EXPECT_NEAR(rss.joint.heldout.rmse, 6.532, 0.005);
+  // Iterative: the global η held at 2 in its first stage.
+  EXPECT_NEAR(rss.iterative.train.rmse, 11.15, 0.01);
+  EXPECT_NEAR(rss.iterative.heldout.rmse, 12.45, 0.01);
   // Relative error of the distance estimate.
   const Figures dist = Compare(11, /*rss=*/false, /*swap=*/false);
   EXPECT_NEAR(dist.none.train.avg_rel_error, 8.726, 0.001);
