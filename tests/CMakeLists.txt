@@ -41,6 +41,16 @@ macrocal_add_test_dir(core)
 macrocal_add_test_dir(plugins/ranging)
 macrocal_add_test_dir(apps)
 
+# Ceres is the independent nonlinear least-squares solver the tof-full tests
+# check the core's Gauss-Newton optimum against. Found by hand:
+# find_package(Ceres) runs Ceres' own FindSuiteSparse, which edits the
+# project's SuiteSparse::CHOLMOD target (adds directory-local METIS::METIS).
+find_path(CERES_INCLUDE_DIR ceres/ceres.h REQUIRED)
+find_library(CERES_LIBRARY ceres REQUIRED)
+find_library(GLOG_LIBRARY glog REQUIRED)
+target_include_directories(plugins_ranging_tests SYSTEM PRIVATE ${CERES_INCLUDE_DIR})
+target_link_libraries(plugins_ranging_tests PRIVATE ${CERES_LIBRARY} ${GLOG_LIBRARY})
+
 if(MACROCAL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()

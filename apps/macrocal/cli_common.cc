@@ -51,6 +51,13 @@ Result<nlohmann::json> ModelFlags::ToJson() const {
     j["unit"] = unit;
     j["tie_tx_rx"] = tie_tx_rx;
     j["fixed_gain"] = fixed_gain;
+  } else if (model == "tof-full") {
+    j["unit"] = unit;
+    if (tie_tx_rx || fixed_gain) {
+      return InvalidArgument(
+          "--tie-tx-rx and --fixed-gain are options of the tof model, not of "
+          "tof-full");
+    }
   }
   for (const std::string& kv : options) {
     const auto eq = kv.find('=');

@@ -104,6 +104,11 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
               {"backend", st.backend},
               {"stages", result.stages},
               {"notes", result.notes}};
+  if (model.nonlinear()) {
+    j["fit"]["nonlinear_iterations"] = st.nonlinear_iterations;
+    j["fit"]["step_halvings"] = st.step_halvings;
+    j["fit"]["nonlinear_converged"] = st.nonlinear_converged;
+  }
   return j;
 }
 

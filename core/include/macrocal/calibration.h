@@ -21,6 +21,15 @@
 // reweighted least squares; the residual and final weight of every
 // observation are in the result.
 //
+// Nonlinear models (Model::nonlinear). Every stage is solved by Gauss–Newton:
+// linearise at the current values, solve the stage's linear problem (with
+// its gauge, holds and IRLS) for the new values, and accept the step if the
+// weighted sum of squared residuals of the nonlinear model, χ², does not
+// grow; otherwise halve it (up to 30 times). Converged when a step changes
+// χ² by less than 1e-10 relative or no parameter by more than 1e-9·(1 + |θ|);
+// the iteration count and the criterion met are in the statistics and the
+// stage description. The joint method starts from Model::InitialValues.
+//
 // Identifiability. A parameter no observation touches is reported
 // unidentified and gets no value. A device whose own parameters the data
 // cannot separate (a receiver that hears a single distance: only bias +
@@ -64,6 +73,7 @@ struct CalibrationOptions {
   Loss loss = Loss::kSquared;
   double loss_tuning = 0;  // 0: the loss's default constant
   int max_irls_iterations = 50;
+  int max_nonlinear_iterations = 100;  // Gauss–Newton, nonlinear models
 };
 
 struct ComponentGauge {
@@ -89,6 +99,11 @@ struct FitStatistics {
   double robust_scale = 0;   // MAD/0.6745 of the residuals (robust fits)
   int irls_iterations = 0;   // 0 for plain least squares
   int64_t downweighted = 0;  // observations with robust weight < 0.5
+  // Nonlinear models: Gauss–Newton iterations (linear solves) of the last
+  // stage, step halvings in all, and whether a convergence test was met.
+  int nonlinear_iterations = 0;
+  int step_halvings = 0;
+  bool nonlinear_converged = false;
   std::string backend;
 };
 

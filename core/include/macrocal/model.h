@@ -12,7 +12,11 @@
 //       slot_k]
 //   with the same term layout (endpoint, slot) for every row, and a target
 //   value the prediction should match. Residual = prediction − target. For a
-//   model linear in θ the linearisation is exact and `at` is ignored.
+//   model linear in θ the linearisation is exact and `at` is ignored. A
+//   nonlinear model (nonlinear() true) returns the first-order Taylor
+//   expansion at `at`: coefficients J = ∂f/∂θ at `at` and offset = f(at) −
+//   J·θ(at), so that the prediction is exact at `at`; the core then iterates
+//   (Gauss–Newton with step halving, calibration.h).
 // - Linearize is called once per batch of observations, never per row, so the
 //   assembly does no per-observation virtual calls.
 // - A declared gauge direction is a per-slot coefficient vector g: adding
@@ -95,6 +99,15 @@ class Model {
   virtual Status Linearize(const PairObservations& observations,
                            const ParameterValues& at,
                            DesignRows* rows) const = 0;
+
+  // True when the prediction is not linear in θ (see the header comment).
+  virtual bool nonlinear() const { return false; }
+  // Starting values of a nonlinear model's joint fit, written over `values`
+  // (which hold the defaults). The default keeps the defaults.
+  virtual Status InitialValues(const PairObservations& /*observations*/,
+                               ParameterValues* /*values*/) const {
+    return Status::Ok();
+  }
 
   // The calibration function: the calibrated reading of every observation
   // under `values`; NaN where a parameter it needs is not identified.
