@@ -1251,7 +1251,9 @@ Result<CalibrationResult> Calibrate(const Model& model,
     }
   }
 
-  if (model.nonlinear() && options.method == Method::kJoint) {
+  const bool initialised =
+      model.nonlinear() && options.method == Method::kJoint;
+  if (initialised) {
     if (Status s = model.InitialValues(observations, &result.values); !s.ok()) {
       return s;
     }
@@ -1265,6 +1267,19 @@ Result<CalibrationResult> Calibrate(const Model& model,
             : StageSolver(model, observations, rows, options, &result.values,
                           &result.notes)
                   .Solve(stage);
+    if (initialised && !outcome.ok() &&
+        outcome.status().code() == StatusCode::kUnidentifiable) {
+      // The model's starting values can sit where its linearisation is
+      // singular; restart from the defaults and say so.
+      result.notes.push_back(
+          "the linearisation at the model's starting values is "
+          "rank-deficient beyond the declared gauge (" +
+          outcome.status().message() +
+          "); the fit was restarted from the default values");
+      result.values = DefaultValues(model, observations.devices.size());
+      outcome = SolveNonlinearStage(model, observations, stage, options,
+                                    &result.values, &result.notes, &summary);
+    }
     if (!outcome.ok()) return outcome.status();
     result.stages.push_back(stage.description + summary);
     result.gauge = std::move(outcome->gauge);

@@ -211,6 +211,34 @@ TEST_F(CliTest, SimulateFitApplyCompare) {
             table["methods"]["none"]["train"]["avg_rel_error"].get<double>());
 }
 
+TEST_F(CliTest, FullTofModelFitsAppliesAndRejectsTofOnlyFlags) {
+  const std::string obs = Path("obs.csv");
+  ASSERT_EQ(Run("simulate calamari --seed 5 -o " + obs).exit_code, 0);
+  const RunResult fit = Run("fit --model tof-full --unit cm " + obs + " -o " +
+                            Path("params.json"));
+  ASSERT_EQ(fit.exit_code, 0) << fit.err;
+  const auto params = nlohmann::json::parse(Read(Path("params.json")));
+  EXPECT_EQ(params["model"]["name"], "tof-full");
+  EXPECT_EQ(params["model"]["options"]["unit"], "cm");
+  ASSERT_EQ(params["parameters"].size(), 6u);
+  EXPECT_EQ(params["parameters"][4]["name"], "tx_frequency");
+  EXPECT_EQ(params["parameters"][4]["unit"], "kHz");
+  EXPECT_GT(params["fit"]["nonlinear_iterations"].get<int>(), 1);
+  EXPECT_TRUE(params["fit"]["nonlinear_converged"].get<bool>());
+  EXPECT_EQ(params["gauge"]["components"][0]["directions"].size(), 3u);
+  ASSERT_EQ(Run("apply --params " + Path("params.json") + " " + obs + " -o " +
+                Path("calibrated.csv"))
+                .exit_code,
+            0);
+  std::istringstream calibrated(Read(Path("calibrated.csv")));
+  std::string header;
+  std::getline(calibrated, header);
+  EXPECT_TRUE(header.ends_with(",calibrated")) << header;
+  const RunResult bad = Run("fit --model tof-full --tie-tx-rx " + obs);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("not of tof-full"), std::string::npos) << bad.err;
+}
+
 TEST_F(CliTest, UnconstrainedDeviceIsReportedNotInvented) {
   // "z" only transmits: its receive parameters get no value.
   std::string csv = kHeader;

@@ -28,7 +28,10 @@
 // grow; otherwise halve it (up to 30 times). Converged when a step changes
 // χ² by less than 1e-10 relative or no parameter by more than 1e-9·(1 + |θ|);
 // the iteration count and the criterion met are in the statistics and the
-// stage description. The joint method starts from Model::InitialValues.
+// stage description. The joint method starts from Model::InitialValues (from
+// the defaults, with a note, when the linearisation there is rank-deficient
+// beyond the declared gauge); a later iterate where it is stops the
+// iteration at the last accepted values, with a note.
 //
 // Identifiability. A parameter no observation touches is reported
 // unidentified and gets no value. A device whose own parameters the data
