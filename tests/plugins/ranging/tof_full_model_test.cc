@@ -328,6 +328,33 @@ TEST(TofFullModel, ConvergesFromTheDefaultStartOnTheSimulatedTestbed) {
   }
 }
 
+// With ε = 0.01 kHz the start on seed 7 is singular beyond the declared
+// gauge (a group of frequencies the data cannot place, docs §2): the core
+// restarts from the defaults, where every frequency is confounded with its
+// gain and held, and the fit is eq. (7)'s.
+TEST(TofFullModel, SingularStartRestartsFromTheDefaultsAndEndsAtEq7) {
+  SimulationOptions so;
+  so.seed = 7;
+  const PairObservations obs = SimulationToObservations(SimulateRaw(so));
+  Result<std::unique_ptr<Model>> m =
+      TofFullModel::Create({{"unit", "cm"}, {"epsilon_khz", 0.01}});
+  ASSERT_TRUE(m.ok());
+  const CalibrationResult r = Fit(**m, obs);
+  bool restarted = false;
+  for (const std::string& n : r.notes) {
+    restarted |=
+        n.find("restarted from the default values") != std::string::npos;
+  }
+  EXPECT_TRUE(restarted);
+  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+    EXPECT_EQ(r.values.status(d, Slot::kTxFrequency), ParameterStatus::kHeld);
+  }
+  const TofModel eq7({"cm"});
+  const CalibrationResult linear = Fit(eq7, obs);
+  EXPECT_NEAR(r.statistics.chi2, linear.statistics.chi2,
+              1e-9 * linear.statistics.chi2);
+}
+
 // What eq. (6) buys on the simulated testbed (docs/tof-full-model.md): a
 // better fit of the pairs fitted, but no gain on held-out pairs (the 64
 // frequencies overfit; 10-seed mean 11.8 % against eq. (7)'s 11.1 %). The
