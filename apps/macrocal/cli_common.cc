@@ -55,6 +55,13 @@ Result<nlohmann::json> ModelFlags::ToJson() const {
     j["fixed_gain"] = fixed_gain;
   } else if (model == "clock" && unit != "m") {
     j["unit"] = unit;  // ns (default) or s
+  } else if (model == "tof-full") {
+    j["unit"] = unit;
+    if (tie_tx_rx || fixed_gain) {
+      return InvalidArgument(
+          "--tie-tx-rx and --fixed-gain are options of the tof model, not of "
+          "tof-full");
+    }
   }
   for (const std::string& kv : options) {
     const auto eq = kv.find('=');

@@ -138,6 +138,11 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
   } else if (!u.skipped_because.empty()) {
     j["fit"]["uncertainty"] = {{"skipped_because", u.skipped_because}};
   }
+  if (model.nonlinear()) {
+    j["fit"]["nonlinear_iterations"] = st.nonlinear_iterations;
+    j["fit"]["step_halvings"] = st.step_halvings;
+    j["fit"]["nonlinear_converged"] = st.nonlinear_converged;
+  }
   return j;
 }
 

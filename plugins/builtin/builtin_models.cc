@@ -2,6 +2,7 @@
 
 #include "ranging/rssi_model.h"
 #include "clock/clock_model.h"
+#include "ranging/tof_full_model.h"
 #include "ranging/tof_model.h"
 
 namespace macrocal {
@@ -21,6 +22,11 @@ void RegisterBuiltinModels(ModelRegistry& registry) {
       "clock offset and skew from reference broadcasts: global = local + "
       "offset + skew*1e-6*(local - centre)",
       &clock::ClockModel::Create);
+  (void)registry.Register(
+      "tof-full",
+      "time-of-flight ranging with frequency mismatch: d* = B_T + B_R + "
+      "(G_T + G_R) d + k |F_T - F_R| d (paper eq. 6, nonlinear)",
+      &ranging::TofFullModel::Create);
 }
 
 const ModelRegistry& BuiltinModels() {
