@@ -1665,6 +1665,8 @@ Result<UserConstraints> ResolveUserConstraints(
     }
   }
   return user;
+}
+
 // χ² of the model at `values`: Σ w·ρ·r² over the rows whose weight ρ in
 // `row_weight` is finite (the rows the stage used, ρ its robust weight) and
 // whose parameters are usable. The linearisation at `values` is exact there.
