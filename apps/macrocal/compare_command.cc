@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "cli_common.h"
+#include "macrocal/repeated_observations.h"
 #include "clock_commands.h"
 #include "commands.h"
 #include "macrocal/atomic_file.h"
@@ -15,6 +16,7 @@ namespace {
 
 struct CompareArgs {
   ModelFlags model;
+  std::string aggregate = "none";
   std::vector<std::string> methods;
   std::string gauge = "sum-to-zero";
   int folds = 5;
@@ -104,6 +106,13 @@ int RunCompare(const CompareArgs& args) {
   Result<LoadedObservations> loaded =
       LoadObservations(args.input, **model, /*require_reference=*/true);
   if (!loaded.ok()) return Fail(cmd, loaded.status());
+  Result<Aggregation> aggregation = ParseAggregation(args.aggregate);
+  if (!aggregation.ok()) return Fail(cmd, aggregation.status());
+  if (*aggregation != Aggregation::kNone) {
+    loaded->observations =
+        AggregateRepeatedObservations(loaded->observations, *aggregation)
+            .observations;
+  }
   const PairObservations& obs = loaded->observations;
   Result<std::vector<MethodComparison>> rows =
       CompareMethods(**model, obs, copt);
@@ -225,6 +234,10 @@ void AddCompareCommand(CLI::App& app, Action* run) {
                   "k for k-fold held-out evaluation over pairs (0: none)")
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of the fold assignment")
+      ->capture_default_str();
+  cmd->add_option("--aggregate", args->aggregate,
+                  "repeated measurements: none, mean or median per directed "
+                  "pair and known answer")
       ->capture_default_str();
   cmd->add_option("input", args->input, "observations CSV with truth")
       ->required();

@@ -97,7 +97,9 @@ void ConstraintFlags::Add(CLI::App* app) {
   app->add_option("--hold", hold,
                   "hold DEVICE[:PARAMETER][=VALUE] fixed (DEVICE '*' = all "
                   "devices; default value: the parameter's default); "
-                  "repeatable");
+                  "repeatable")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   app->add_option("--hold-file", hold_file,
                   "CSV of parameters to hold: device,parameter[,value]");
   app->add_option("--anchors", anchors,
@@ -105,7 +107,9 @@ void ConstraintFlags::Add(CLI::App* app) {
                   "that is in the observations at its values");
   app->add_option("--prior", prior,
                   "Gaussian prior DEVICE:PARAMETER=MEAN,SIGMA (DEVICE '*' = "
-                  "all devices); repeatable");
+                  "all devices); repeatable")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   app->add_option("--prior-file", prior_file,
                   "CSV of priors: device,parameter,mean,sigma");
   app->add_option("--uncertainty", uncertainty,

@@ -1,4 +1,5 @@
 // macrocal fit: estimate every device's parameters and write them out.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -12,6 +13,7 @@
 #include "macrocal/atomic_file.h"
 #include "macrocal/calibration.h"
 #include "macrocal/parameter_file.h"
+#include "macrocal/repeated_observations.h"
 
 namespace macrocal::cli {
 namespace {
@@ -28,6 +30,7 @@ struct FitArgs {
   std::string loss = "squared";
   double loss_tuning = 0;
   std::string residuals;
+  std::string aggregate = "none";
   ConstraintFlags constraints;
 };
 
@@ -168,6 +171,26 @@ int RunFit(const FitArgs& args) {
   Result<LoadedObservations> loaded = LoadObservations(
       args.input, **model, /*require_reference=*/*method != Method::kNone);
   if (!loaded.ok()) return Fail(cmd, loaded.status());
+  Result<Aggregation> aggregation = ParseAggregation(args.aggregate);
+  if (!aggregation.ok()) return Fail(cmd, aggregation.status());
+  if (*aggregation != Aggregation::kNone && !args.residuals.empty()) {
+    return Fail(cmd, InvalidArgument("--residuals lists input rows; it cannot "
+                                     "be combined with --aggregate"));
+  }
+  std::string aggregation_note;
+  if (*aggregation != Aggregation::kNone) {
+    AggregatedObservations grouped =
+        AggregateRepeatedObservations(loaded->observations, *aggregation);
+    std::vector<double> sd = grouped.within_sd;
+    std::nth_element(sd.begin(), sd.begin() + sd.size() / 2, sd.end());
+    aggregation_note =
+        "--aggregate " + args.aggregate + ": " +
+        std::to_string(loaded->observations.size()) + " rows became " +
+        std::to_string(grouped.observations.size()) +
+        " pair observations; median within-pair SD of the readings " +
+        FormatDouble(sd.empty() ? 0.0 : sd[sd.size() / 2]);
+    loaded->observations = std::move(grouped.observations);
+  }
   const PairObservations& obs = loaded->observations;
   CalibrationOptions copt;
   copt.method = *method;
@@ -181,6 +204,7 @@ int RunFit(const FitArgs& args) {
   }
   Result<CalibrationResult> result = Calibrate(**model, obs, copt);
   if (!result.ok()) return Fail(cmd, result.status());
+  if (!aggregation_note.empty()) result->notes.push_back(aggregation_note);
   std::string content;
   if (format == "json") {
     content =
@@ -262,6 +286,11 @@ void AddFitCommand(CLI::App& app, Action* run) {
   cmd->add_option("--residuals", args->residuals,
                   "also write every input row with its residual and robust "
                   "weight (CSV)");
+  cmd->add_option("--aggregate", args->aggregate,
+                  "repeated measurements: none (every row is an independent "
+                  "observation), mean or median (one observation per directed "
+                  "pair and known answer)")
+      ->capture_default_str();
   args->constraints.Add(cmd);
   cmd->callback([args, run] { *run = [args] { return RunFit(*args); }; });
 }

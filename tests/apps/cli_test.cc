@@ -325,4 +325,99 @@ TEST_F(CliTest, RobustFitWritesResiduals) {
   EXPECT_EQ(Run("fit --loss l1 " + obs).exit_code, 2);
 }
 
+TEST_F(CliTest, UncertaintyIsReportedInEveryFormat) {
+  const std::string obs = Path("obs.csv");
+  ASSERT_EQ(Run("simulate calamari --seed 4 -o " + obs).exit_code, 0);
+  const RunResult text = Run("fit --unit cm " + obs);
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.out.find(" ± "), std::string::npos);
+  EXPECT_NE(text.out.find("rank 126 of 128 unknowns"), std::string::npos);
+  ASSERT_EQ(Run("fit --unit cm " + obs + " -o " + Path("p.json")).exit_code, 0);
+  const auto p = nlohmann::json::parse(Read(Path("p.json")));
+  const auto& d0 = p["devices"][0];
+  EXPECT_GT(d0["parameters"]["rx_gain"]["sigma"].get<double>(), 0.0);
+  EXPECT_EQ(d0["correlation"].size(), 4u);
+  EXPECT_DOUBLE_EQ(d0["correlation"][1][1].get<double>(), 1.0);
+  EXPECT_EQ(p["gauge"]["components"][0]["rank"], 126);
+  EXPECT_NE(p["fit"]["uncertainty"]["scale"].get<std::string>().find("chi2"),
+            std::string::npos);
+  ASSERT_EQ(Run("fit --unit cm --uncertainty off " + obs + " -o " +
+                Path("q.json"))
+                .exit_code,
+            0);
+  const auto q = nlohmann::json::parse(Read(Path("q.json")));
+  EXPECT_FALSE(q["devices"][0]["parameters"]["rx_gain"].contains("sigma"));
+  const RunResult bad = Run("fit --uncertainty maybe " + obs);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("auto, on, off"), std::string::npos) << bad.err;
+}
+
+TEST_F(CliTest, HoldsPriorsAndAnchors) {
+  const std::string obs = Path("obs.csv");
+  ASSERT_EQ(Run("simulate calamari --seed 6 -o " + obs).exit_code, 0);
+  ASSERT_EQ(Run("fit --unit cm --hold n3:tx_bias=1.5 --hold '*:rx_gain' " +
+                obs + " -o " + Path("h.json"))
+                .exit_code,
+            0);
+  const auto h = nlohmann::json::parse(Read(Path("h.json")));
+  for (const auto& d : h["devices"]) {
+    EXPECT_EQ(d["parameters"]["rx_gain"]["status"], "anchored");
+    EXPECT_EQ(d["parameters"]["rx_gain"]["value"], 0.5);
+    if (d["id"] == "n3") {
+      EXPECT_EQ(d["parameters"]["tx_bias"]["value"], 1.5);
+    }
+  }
+  EXPECT_EQ(h["gauge"]["components"][0]["directions"].size(), 0u);
+  // A prior on one parameter kind of every device.
+  ASSERT_EQ(Run("fit --unit cm --prior '*:tx_gain=0.45,0.05' " + obs + " -o " +
+                Path("p.json"))
+                .exit_code,
+            0);
+  const auto p = nlohmann::json::parse(Read(Path("p.json")));
+  EXPECT_EQ(p["fit"]["priors"], 32);
+  // Anchors: a fit's own parameters held → the same values, all anchored.
+  ASSERT_EQ(Run("fit --unit cm " + obs + " -o " + Path("a.json")).exit_code, 0);
+  ASSERT_EQ(Run("fit --unit cm --anchors " + Path("a.json") + " " + obs +
+                " -o " + Path("b.json"))
+                .exit_code,
+            0);
+  const auto a = nlohmann::json::parse(Read(Path("a.json")));
+  const auto b = nlohmann::json::parse(Read(Path("b.json")));
+  EXPECT_EQ(b["devices"][5]["parameters"]["rx_bias"]["status"], "anchored");
+  EXPECT_EQ(b["devices"][5]["parameters"]["rx_bias"]["value"],
+            a["devices"][5]["parameters"]["rx_bias"]["value"]);
+  // A hold file with a bad value names file, line and column.
+  const std::string holds =
+      Write("holds.csv", "device,parameter,value\nn1,tx_bias,0\nn2,rx_bias,x\n");
+  const RunResult bad = Run("fit --unit cm --hold-file " + holds + " " + obs);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("holds.csv:3:3"), std::string::npos) << bad.err;
+  const RunResult unknown = Run("fit --hold n1:tx_offset=0 " + obs);
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.err.find("tx_bias"), std::string::npos) << unknown.err;
+  const RunResult bad_prior = Run("fit --prior 'n1:tx_bias=0' " + obs);
+  EXPECT_EQ(bad_prior.exit_code, 2);
+  EXPECT_NE(bad_prior.err.find("MEAN,SIGMA"), std::string::npos)
+      << bad_prior.err;
+}
+
+TEST_F(CliTest, AggregatedRepeatsGiveOneObservationPerPair) {
+  const std::string obs = Path("obs.csv");
+  ASSERT_EQ(Run("simulate calamari --seed 2 --repeats 4 -o " + obs).exit_code,
+            0);
+  ASSERT_EQ(Run("fit --unit cm --aggregate median " + obs + " -o " +
+                Path("m.json"))
+                .exit_code,
+            0);
+  const auto m = nlohmann::json::parse(Read(Path("m.json")));
+  EXPECT_EQ(m["fit"]["observations"], 992);
+  const std::string notes = m["fit"]["notes"].dump();
+  EXPECT_NE(notes.find("3968 rows became 992 pair observations"),
+            std::string::npos)
+      << notes;
+  const RunResult clash =
+      Run("fit --aggregate mean --residuals " + Path("r.csv") + " " + obs);
+  EXPECT_EQ(clash.exit_code, 2);
+}
+
 }  // namespace
