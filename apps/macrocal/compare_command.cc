@@ -5,11 +5,11 @@
 #include <sstream>
 
 #include "cli_common.h"
-#include "macrocal/repeated_observations.h"
 #include "clock_commands.h"
 #include "commands.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/comparison.h"
+#include "macrocal/repeated_observations.h"
 
 namespace macrocal::cli {
 namespace {

@@ -47,7 +47,8 @@ Result<HeldParameter> ParseHold(const std::string& spec, const Model& model) {
   std::string_view text = spec;
   const size_t eq = text.find('=');
   if (eq != std::string_view::npos) {
-    Result<double> v = ParseFiniteDouble(text.substr(eq + 1), "--hold " + spec, "value");
+    Result<double> v =
+        ParseFiniteDouble(text.substr(eq + 1), "--hold " + spec, "value");
     if (!v.ok()) return v.status();
     h.value = *v;
     text = text.substr(0, eq);
@@ -78,9 +79,9 @@ Result<ParameterPrior> ParsePrior(const std::string& spec, const Model& model) {
       !s.ok()) {
     return s;
   }
-  Result<double> mean = ParseFiniteDouble(
-      std::string_view(spec).substr(eq + 1, comma - eq - 1), "--prior " + spec,
-      "mean");
+  Result<double> mean =
+      ParseFiniteDouble(std::string_view(spec).substr(eq + 1, comma - eq - 1),
+                        "--prior " + spec, "mean");
   if (!mean.ok()) return mean.status();
   Result<double> sigma = ParseFiniteDouble(
       std::string_view(spec).substr(comma + 1), "--prior " + spec, "sigma");
@@ -149,7 +150,8 @@ Status ConstraintFlags::Apply(const Model& model,
   if (!hold_file.empty()) {
     Result<CsvTable> t = CsvTable::ReadFile(hold_file);
     if (!t.ok()) return t.status();
-    Result<int> dc = column(*t, "device", true), pc = column(*t, "parameter", true),
+    Result<int> dc = column(*t, "device", true),
+                pc = column(*t, "parameter", true),
                 vc = column(*t, "value", false);
     if (!dc.ok()) return dc.status();
     if (!pc.ok()) return pc.status();
@@ -167,7 +169,8 @@ Status ConstraintFlags::Apply(const Model& model,
                             "' is not in the observations");
       }
       if (*vc >= 0 && !t->Field(r, *vc).empty()) {
-        Result<double> v = ParseFiniteDouble(t->Field(r, *vc), t->Where(r, *vc), "value");
+        Result<double> v =
+            ParseFiniteDouble(t->Field(r, *vc), t->Where(r, *vc), "value");
         if (!v.ok()) return v.status();
         h.value = *v;
       }
@@ -177,7 +180,8 @@ Status ConstraintFlags::Apply(const Model& model,
   if (!prior_file.empty()) {
     Result<CsvTable> t = CsvTable::ReadFile(prior_file);
     if (!t.ok()) return t.status();
-    Result<int> dc = column(*t, "device", true), pc = column(*t, "parameter", true),
+    Result<int> dc = column(*t, "device", true),
+                pc = column(*t, "parameter", true),
                 mc = column(*t, "mean", true), sc = column(*t, "sigma", true);
     for (const Result<int>* c : {&dc, &pc, &mc, &sc}) {
       if (!c->ok()) return c->status();
@@ -195,7 +199,8 @@ Status ConstraintFlags::Apply(const Model& model,
         return InvalidInput(t->Where(r, *dc) + ": device '" + p.device +
                             "' is not in the observations");
       }
-      Result<double> mean = ParseFiniteDouble(t->Field(r, *mc), t->Where(r, *mc), "mean");
+      Result<double> mean =
+          ParseFiniteDouble(t->Field(r, *mc), t->Where(r, *mc), "mean");
       if (!mean.ok()) return mean.status();
       Result<double> sigma =
           ParseFiniteDouble(t->Field(r, *sc), t->Where(r, *sc), "sigma");

@@ -8,8 +8,8 @@
 
 #include "cli_common.h"
 #include "clock_commands.h"
-#include "constraint_flags.h"
 #include "commands.h"
+#include "constraint_flags.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/calibration.h"
 #include "macrocal/parameter_file.h"
@@ -47,8 +47,7 @@ std::string TextReport(const Model& model, const PairObservations& obs,
   out << "\n";
   for (const ComponentGauge& g : r.gauge) {
     out << "  component " << g.component << " (" << g.num_devices
-        << " devices): rank " << g.rank << " of " << g.unknowns
-        << " unknowns";
+        << " devices): rank " << g.rank << " of " << g.unknowns << " unknowns";
     if (g.held > 0) out << ", " << g.held << " held";
     if (g.unidentified > 0) out << ", " << g.unidentified << " unidentified";
     out << ";";

@@ -54,9 +54,9 @@ enum class Removal : uint8_t { kNone, kUnidentified, kHeld, kPinned };
 
 // Holds and priors resolved to (device, slot) keys = device · slots + slot.
 struct UserConstraints {
-  std::vector<uint8_t> held;          // per key
-  std::vector<double> prior_mean;     // per key, NaN: no prior
-  std::vector<double> prior_weight;   // per key: 1/σ²
+  std::vector<uint8_t> held;         // per key
+  std::vector<double> prior_mean;    // per key, NaN: no prior
+  std::vector<double> prior_weight;  // per key: 1/σ²
   bool any_prior = false;
 };
 
@@ -154,8 +154,9 @@ class StageSolver {
   Status ApplyGauge(std::vector<ComponentGauge>* gauge);
   // The covariance request for the solve: one block per device, and for the
   // sum-to-zero gauge one product per direction index.
-  CovarianceRequest UncertaintyRequest(const std::vector<int32_t>& compact,
-                                       std::vector<int32_t>* device_block) const;
+  CovarianceRequest UncertaintyRequest(
+      const std::vector<int32_t>& compact,
+      std::vector<int32_t>* device_block) const;
   void StoreUncertainty(const CovarianceResult& cofactor,
                         const CovarianceRequest& request,
                         const std::vector<int32_t>& device_block,
@@ -195,12 +196,12 @@ class StageSolver {
   const int32_t num_devices_;
 
   ParameterMapping mapping_;
-  SparseRows system_;              // over all unknowns of the mapping
-  std::vector<int64_t> row_of_;    // system row -> observation row (−1: prior)
-  int64_t observation_rows_ = 0;   // system rows from observations (first)
+  SparseRows system_;             // over all unknowns of the mapping
+  std::vector<int64_t> row_of_;   // system row -> observation row (−1: prior)
+  int64_t observation_rows_ = 0;  // system rows from observations (first)
   std::vector<uint8_t> has_prior_;  // per unknown
-  std::vector<uint8_t> row_used_;  // per observation row
-  std::vector<double> norm_;       // weighted column norms
+  std::vector<uint8_t> row_used_;   // per observation row
+  std::vector<double> norm_;        // weighted column norms
   std::vector<Removal> removal_;
   struct Hold {
     int32_t unknown;
@@ -504,7 +505,8 @@ void StageSolver::NoteRolesNeverPlayed(const Stage& stage) {
     }
     if (count == 0) continue;
     std::string list;
-    for (size_t i = 0; i < names.size(); ++i) list += (i ? ", " : "") + names[i];
+    for (size_t i = 0; i < names.size(); ++i)
+      list += (i ? ", " : "") + names[i];
     if (count > 5) list += " and " + std::to_string(count - 5) + " more";
     notes_.push_back(
         std::to_string(count) + " device(s) never act as " + roles[role] +
@@ -548,8 +550,7 @@ std::string StageSolver::DescribeNullDirections(
       target2 += (rest.weight.empty() ? 1.0 : rest.weight[r]) * a * a;
     }
     Result<LeastSquaresSolution> z = SolveSparseLeastSquares(rest);
-    if (!z.ok() || !z->dependent.empty() ||
-        z->weighted_rss > 1e-12 * target2) {
+    if (!z.ok() || !z->dependent.empty() || z->weighted_rss > 1e-12 * target2) {
       continue;
     }
     // The direction in parameter terms, largest moves first.
@@ -828,7 +829,8 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         seen[u] = 1;
       }
       if (by_hold) {
-        determined.push_back("[" + g.description + "] fixed by held parameters");
+        determined.push_back("[" + g.description +
+                             "] fixed by held parameters");
       }
       if (valid && by_prior) {
         determined.push_back("[" + g.description + "] fixed by priors");
@@ -879,10 +881,9 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
       }
     }
     if (directions.empty() && !has_scale) {
-      const bool informative =
-          std::any_of(unknowns.begin(), unknowns.end(), [&](int32_t u) {
-            return removal_[u] != Removal::kUnidentified;
-          });
+      const bool informative = std::any_of(
+          unknowns.begin(), unknowns.end(),
+          [&](int32_t u) { return removal_[u] != Removal::kUnidentified; });
       if (!informative) continue;
       ComponentGauge cg;
       cg.component = static_cast<int32_t>(c);
@@ -1110,8 +1111,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       }
     }
   }
-  const bool want_uncertainty =
-      options_.uncertainty != UncertaintyMode::kOff;
+  const bool want_uncertainty = options_.uncertainty != UncertaintyMode::kOff;
   std::vector<int32_t> device_block;
   const CovarianceRequest request =
       want_uncertainty ? UncertaintyRequest(compact, &device_block)
@@ -1213,8 +1213,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
         StatusCode::kUnidentifiable,
         "the observations do not determine " + names +
             " beyond the model's declared gauge" +
-            (directions.empty() ? std::string()
-                                : " (" + directions + ")") +
+            (directions.empty() ? std::string() : " (" + directions + ")") +
             ". Typical causes: a device seen by a single "
             "partner, a network that splits into groups linked by one pair, "
             "or a two-coloured (bipartite) network, where devices of one "
@@ -1471,8 +1470,8 @@ void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
     const auto& cols = request.blocks[b];
     const auto pu = std::lower_bound(cols.begin(), cols.end(), ju);
     const auto pv = std::lower_bound(cols.begin(), cols.end(), jv);
-    return cofactor.block[b][(pu - cols.begin()) * cols.size() +
-                             (pv - cols.begin())];
+    return cofactor
+        .block[b][(pu - cols.begin()) * cols.size() + (pv - cols.begin())];
   };
   auto covariance = [&](int32_t d, int32_t u, int32_t v) {
     double c = base(d, u, v);
@@ -1487,8 +1486,8 @@ void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
         yv(a) = compact[v] >= 0 ? cofactor.product[a][compact[v]] : 0.0;
       }
       const Eigen::MatrixXd& gi = g_inverse[comp];
-      c += -vu.dot(gi * yv) - yu.dot(gi * vv) +
-           vu.dot(gi * wty[comp] * gi * vv);
+      c +=
+          -vu.dot(gi * yv) - yu.dot(gi * vv) + vu.dot(gi * wty[comp] * gi * vv);
     }
     return s2 * c;
   };
@@ -1501,8 +1500,8 @@ void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
         const int32_t v = mapping_.unknown(d, b);
         if (v < 0 || !shifted(v)) continue;
         const double c = covariance(d, u, v);
-        uncertainty_.covariance[(static_cast<size_t>(d) * slots + a) * slots +
-                                b] = c;
+        uncertainty_
+            .covariance[(static_cast<size_t>(d) * slots + a) * slots + b] = c;
         if (a == b) {
           uncertainty_.sigma[static_cast<size_t>(d) * slots + a] =
               std::sqrt(std::max(c, 0.0));
@@ -1586,9 +1585,9 @@ Result<UserConstraints> ResolveUserConstraints(
     } else {
       const int32_t d = obs.devices.Find(device);
       if (d < 0) {
-        return Status(StatusCode::kNotFound, std::string(what) + ": device '" +
-                                                 device +
-                                                 "' is not in the observations");
+        return Status(StatusCode::kNotFound,
+                      std::string(what) + ": device '" + device +
+                          "' is not in the observations");
       }
       devices->push_back(d);
     }
@@ -1615,7 +1614,8 @@ Result<UserConstraints> ResolveUserConstraints(
   if (!options.hold.empty()) {
     user.held.assign(static_cast<size_t>(n) * slots, 0);
     for (const HeldParameter& h : options.hold) {
-      if (Status st = select(h.device, h.parameter, "hold", &devices, &slot_list);
+      if (Status st =
+              select(h.device, h.parameter, "hold", &devices, &slot_list);
           !st.ok()) {
         return st;
       }
@@ -1646,7 +1646,8 @@ Result<UserConstraints> ResolveUserConstraints(
                            std::numeric_limits<double>::quiet_NaN());
     user.prior_weight.assign(static_cast<size_t>(n) * slots, 0.0);
     for (const ParameterPrior& p : options.priors) {
-      if (Status st = select(p.device, p.parameter, "prior", &devices, &slot_list);
+      if (Status st =
+              select(p.device, p.parameter, "prior", &devices, &slot_list);
           !st.ok()) {
         return st;
       }

@@ -64,8 +64,8 @@ const char* ToString(UncertaintyMode mode) {
 }
 
 Result<UncertaintyMode> ParseUncertaintyMode(std::string_view name) {
-  for (UncertaintyMode m : {UncertaintyMode::kAuto, UncertaintyMode::kOn,
-                            UncertaintyMode::kOff}) {
+  for (UncertaintyMode m :
+       {UncertaintyMode::kAuto, UncertaintyMode::kOn, UncertaintyMode::kOff}) {
     if (name == ToString(m)) return m;
   }
   return InvalidArgument("unknown uncertainty mode '" + std::string(name) +

@@ -104,8 +104,8 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
       for (size_t a = 0; a < specs.size(); ++a) {
         json row = json::array();
         for (size_t b = 0; b < specs.size(); ++b) {
-          const double r = u.Correlation(d, static_cast<int>(a),
-                                         static_cast<int>(b));
+          const double r =
+              u.Correlation(d, static_cast<int>(a), static_cast<int>(b));
           row.push_back(std::isnan(r) ? json(nullptr) : json(r));
         }
         rows.push_back(std::move(row));
@@ -164,7 +164,8 @@ std::string ParametersToCsv(const Model& model, const PairObservations& obs,
       out << ',' << CsvEscape(specs[s].unit) << ',' << ToString(st);
       if (u.available) {
         out << ',';
-        if (!std::isnan(u.Sigma(d, slot))) out << ShortestDouble(u.Sigma(d, slot));
+        if (!std::isnan(u.Sigma(d, slot)))
+          out << ShortestDouble(u.Sigma(d, slot));
       }
       out << '\n';
     }

@@ -42,8 +42,9 @@ struct Key {
 };
 struct KeyHash {
   size_t operator()(const Key& k) const {
-    uint64_t h = (static_cast<uint64_t>(static_cast<uint32_t>(k.source)) << 32) ^
-                 static_cast<uint32_t>(k.target);
+    uint64_t h =
+        (static_cast<uint64_t>(static_cast<uint32_t>(k.source)) << 32) ^
+        static_cast<uint32_t>(k.target);
     h ^= k.reference_bits + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
     return static_cast<size_t>(h * 0xff51afd7ed558ccdULL);
   }
@@ -95,9 +96,9 @@ AggregatedObservations AggregateRepeatedObservations(
       std::nth_element(values.begin(), values.begin() + mid, values.end());
       centre = values[mid];
       if (values.size() % 2 == 0) {
-        centre = (centre + *std::max_element(values.begin(),
-                                              values.begin() + mid)) /
-                 2;
+        centre =
+            (centre + *std::max_element(values.begin(), values.begin() + mid)) /
+            2;
       }
     }
     agg.source.push_back(obs.source[first]);

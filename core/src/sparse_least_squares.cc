@@ -381,8 +381,8 @@ Status ComputeCovariance(const CovarianceRequest& request,
   // Products C·b first, with the factor as it is.
   if (!request.products.empty()) {
     const size_t k = request.products.size();
-    cholmod_dense* b = cholmod_l_zeros(static_cast<size_t>(n), k, CHOLMOD_REAL,
-                                       cc);
+    cholmod_dense* b =
+        cholmod_l_zeros(static_cast<size_t>(n), k, CHOLMOD_REAL, cc);
     if (b == nullptr) return Status(StatusCode::kNumerical, "out of memory");
     double* bx = static_cast<double*>(b->x);
     for (size_t c = 0; c < k; ++c) {
@@ -392,7 +392,8 @@ Status ComputeCovariance(const CovarianceRequest& request,
     }
     cholmod_dense* y = cholmod_l_solve(CHOLMOD_A, factor, b, cc);
     cholmod_l_free_dense(&b, cc);
-    if (y == nullptr) return Status(StatusCode::kNumerical, "CHOLMOD solve failed");
+    if (y == nullptr)
+      return Status(StatusCode::kNumerical, "CHOLMOD solve failed");
     const double* yx = static_cast<const double*>(y->x);
     out->product.assign(k, std::vector<double>(static_cast<size_t>(n)));
     for (size_t c = 0; c < k; ++c) {

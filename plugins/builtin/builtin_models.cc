@@ -1,7 +1,7 @@
 #include "builtin/builtin_models.h"
 
-#include "ranging/rssi_model.h"
 #include "clock/clock_model.h"
+#include "ranging/rssi_model.h"
 #include "ranging/tof_full_model.h"
 #include "ranging/tof_model.h"
 

@@ -341,10 +341,10 @@ TEST_F(CliTest, UncertaintyIsReportedInEveryFormat) {
   EXPECT_EQ(p["gauge"]["components"][0]["rank"], 126);
   EXPECT_NE(p["fit"]["uncertainty"]["scale"].get<std::string>().find("chi2"),
             std::string::npos);
-  ASSERT_EQ(Run("fit --unit cm --uncertainty off " + obs + " -o " +
-                Path("q.json"))
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      Run("fit --unit cm --uncertainty off " + obs + " -o " + Path("q.json"))
+          .exit_code,
+      0);
   const auto q = nlohmann::json::parse(Read(Path("q.json")));
   EXPECT_FALSE(q["devices"][0]["parameters"]["rx_gain"].contains("sigma"));
   const RunResult bad = Run("fit --uncertainty maybe " + obs);
@@ -387,8 +387,8 @@ TEST_F(CliTest, HoldsPriorsAndAnchors) {
   EXPECT_EQ(b["devices"][5]["parameters"]["rx_bias"]["value"],
             a["devices"][5]["parameters"]["rx_bias"]["value"]);
   // A hold file with a bad value names file, line and column.
-  const std::string holds =
-      Write("holds.csv", "device,parameter,value\nn1,tx_bias,0\nn2,rx_bias,x\n");
+  const std::string holds = Write(
+      "holds.csv", "device,parameter,value\nn1,tx_bias,0\nn2,rx_bias,x\n");
   const RunResult bad = Run("fit --unit cm --hold-file " + holds + " " + obs);
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("holds.csv:3:3"), std::string::npos) << bad.err;
@@ -405,10 +405,10 @@ TEST_F(CliTest, AggregatedRepeatsGiveOneObservationPerPair) {
   const std::string obs = Path("obs.csv");
   ASSERT_EQ(Run("simulate calamari --seed 2 --repeats 4 -o " + obs).exit_code,
             0);
-  ASSERT_EQ(Run("fit --unit cm --aggregate median " + obs + " -o " +
-                Path("m.json"))
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      Run("fit --unit cm --aggregate median " + obs + " -o " + Path("m.json"))
+          .exit_code,
+      0);
   const auto m = nlohmann::json::parse(Read(Path("m.json")));
   EXPECT_EQ(m["fit"]["observations"], 992);
   const std::string notes = m["fit"]["notes"].dump();

@@ -522,8 +522,7 @@ void ExpectCovarianceMatchesDense(const SparseRows& rows, double tolerance,
   const DenseMatrix ref = DenseCofactor(rows);
   const double top = static_cast<double>(ref.diagonal().maxCoeff());
   for (int32_t j = 0; j < rows.num_columns; ++j) {
-    EXPECT_NEAR(c.variance[j], static_cast<double>(ref(j, j)),
-                tolerance * top)
+    EXPECT_NEAR(c.variance[j], static_cast<double>(ref(j, j)), tolerance * top)
         << "variance of column " << j;
   }
   ASSERT_EQ(c.block.size(), request.blocks.size());
@@ -532,8 +531,7 @@ void ExpectCovarianceMatchesDense(const SparseRows& rows, double tolerance,
     for (size_t i = 0; i < cols.size(); ++i) {
       for (size_t k = 0; k < cols.size(); ++k) {
         EXPECT_NEAR(c.block[b][i * cols.size() + k],
-                    static_cast<double>(ref(cols[i], cols[k])),
-                    tolerance * top)
+                    static_cast<double>(ref(cols[i], cols[k])), tolerance * top)
             << "block " << b << " entry " << i << "," << k;
       }
     }

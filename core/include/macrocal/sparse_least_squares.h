@@ -53,9 +53,9 @@ struct CovarianceRequest {
 
 struct CovarianceResult {
   bool computed = false;
-  std::string skipped_because;       // when not computed
-  std::vector<double> variance;      // C_jj, one per column
-  std::vector<std::vector<double>> block;  // row-major |block|², per block
+  std::string skipped_because;               // when not computed
+  std::vector<double> variance;              // C_jj, one per column
+  std::vector<std::vector<double>> block;    // row-major |block|², per block
   std::vector<std::vector<double>> product;  // C·b, dense, per product
   double seconds = 0;
 };

@@ -143,7 +143,8 @@ TEST(TofUncertainty, CorrelationOfABiasAndGainOfOneDeviceIsNegative) {
   for (int32_t d = 0; d < obs.devices.size(); ++d) {
     if (fit.values.status(d, Slot::kRxBias) != ParameterStatus::kEstimated)
       continue;
-    const double r = fit.uncertainty.Correlation(d, Slot::kRxBias, Slot::kRxGain);
+    const double r =
+        fit.uncertainty.Correlation(d, Slot::kRxBias, Slot::kRxGain);
     EXPECT_LT(r, 0.0);
     EXPECT_GE(r, -1.0);
     EXPECT_NEAR(fit.uncertainty.Correlation(d, Slot::kRxBias, Slot::kRxBias),
