@@ -28,10 +28,13 @@ const PairObservations& Network(int64_t devices) {
   return cache[devices] = macrocal::ranging::SimulationToObservations(*sim);
 }
 
-void JointFit(benchmark::State& state) {
+// The joint solve alone (JointFit) and with standard errors of every
+// parameter (JointFitWithUncertainty: selected inversion of the factor).
+void RunJointFit(benchmark::State& state, macrocal::UncertaintyMode mode) {
   const PairObservations& obs = Network(state.range(0));
   macrocal::ranging::TofModel model({"cm"});
   macrocal::CalibrationOptions options;
+  options.uncertainty = mode;
   for (auto _ : state) {
     auto result = macrocal::Calibrate(model, obs, options);
     if (!result.ok()) {
@@ -45,10 +48,21 @@ void JointFit(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(obs.size()),
                          benchmark::Counter::kIsIterationInvariantRate);
 }
+void JointFit(benchmark::State& state) {
+  RunJointFit(state, macrocal::UncertaintyMode::kOff);
+}
+void JointFitWithUncertainty(benchmark::State& state) {
+  RunJointFit(state, macrocal::UncertaintyMode::kOn);
+}
 BENCHMARK(JointFit)
     ->Arg(1000)
     ->Arg(10000)
     ->Arg(100000)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(JointFitWithUncertainty)
+    ->Arg(1000)
+    ->Arg(10000)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

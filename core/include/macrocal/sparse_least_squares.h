@@ -48,7 +48,7 @@ struct CovarianceRequest {
   // Skip (and say so) when the Cholesky factor has more entries than this:
   // the selected inversion costs about as much as the factorisation but runs
   // without BLAS.
-  double max_factor_nonzeros = 3e7;
+  double max_factor_nonzeros = 2e6;
 };
 
 struct CovarianceResult {
