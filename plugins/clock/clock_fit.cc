@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <queue>
+#include <unordered_map>
 
 #include "macrocal/observation_graph.h"
 
@@ -262,9 +265,50 @@ Result<ClockFit> FitClocks(const ClockModel& model, const ClockPairs& pairs,
   copt.gauge = options.gauge;
   copt.reference = options.reference;
   copt.loss = options.loss;
+  // The pair system's cofactor equals the event system's (event times
+  // eliminated), but its row count does not: σ is scaled here by χ² over the
+  // event system's degrees of freedom, receptions − events − unknowns.
+  copt.uncertainty = UncertaintyMode::kOn;
+  copt.weights_are_inverse_variances = true;
   Result<CalibrationResult> r = Calibrate(model, pairs.pairs, copt);
   if (!r.ok()) return r.status();
   ClockFit fit;
+  {
+    std::unordered_map<int32_t, int64_t> pairs_of_event;
+    for (int32_t e : pairs.event) ++pairs_of_event[e];
+    int64_t receptions = 0;
+    for (const auto& [e, np] : pairs_of_event) {
+      receptions += std::llround(
+          (1.0 + std::sqrt(1.0 + 8.0 * static_cast<double>(np))) / 2.0);
+    }
+    const int64_t dof = receptions -
+                        static_cast<int64_t>(pairs_of_event.size()) -
+                        r->statistics.unknowns;
+    const ParameterUncertainty& u = r->uncertainty;
+    if (u.available && dof > 0) {
+      const double s = std::sqrt(r->statistics.chi2 / static_cast<double>(dof));
+      const int32_t n = pairs.pairs.devices.size();
+      fit.sigma.assign(static_cast<size_t>(n) * 2,
+                       std::numeric_limits<double>::quiet_NaN());
+      for (int32_t d = 0; d < n; ++d) {
+        for (int slot : {ClockModel::kOffset, ClockModel::kSkew}) {
+          fit.sigma[static_cast<size_t>(d) * 2 + slot] = s * u.Sigma(d, slot);
+        }
+      }
+      char note[200];
+      std::snprintf(note, sizeof(note),
+                    "value ± one standard error, noise level %.4g %s from "
+                    "chi2 on %lld degrees of freedom (%lld receptions, %zu "
+                    "events)",
+                    s, model.calibrated_unit().c_str(),
+                    static_cast<long long>(dof),
+                    static_cast<long long>(receptions), pairs_of_event.size());
+      fit.sigma_note = note;
+    } else {
+      fit.sigma_note =
+          u.available ? "no degrees of freedom left" : u.skipped_because;
+    }
+  }
   fit.strategy = Strategy::kJoint;
   fit.gauge = options.gauge;
   fit.values = std::move(r->values);

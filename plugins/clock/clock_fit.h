@@ -19,6 +19,7 @@
 #ifndef MACROCAL_PLUGINS_CLOCK_CLOCK_FIT_H_
 #define MACROCAL_PLUGINS_CLOCK_CLOCK_FIT_H_
 
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -50,6 +51,14 @@ struct ClockFit {
   int64_t unknowns = 0;
   double rms_residual = 0;  // weighted RMS of global_b − global_a over pairs
   std::string backend;
+  // Standard errors (joint, reference gauge): clock × {offset, skew}, NaN
+  // where none; `sigma_note` says how they were scaled or why there are none.
+  std::vector<double> sigma;
+  std::string sigma_note;
+  double Sigma(int32_t clock, int slot) const {
+    return sigma.empty() ? std::numeric_limits<double>::quiet_NaN()
+                         : sigma[static_cast<size_t>(clock) * 2 + slot];
+  }
 };
 
 Result<ClockFit> FitClocks(const ClockModel& model, const ClockPairs& pairs,

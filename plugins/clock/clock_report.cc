@@ -13,11 +13,12 @@ std::string Num(double v, const char* format = "%.6g") {
   return b;
 }
 
-std::string Cell(const ParameterValues& v, int32_t d, int slot) {
+std::string Cell(const ParameterValues& v, int32_t d, int slot, double sigma) {
   const ParameterStatus s = v.status(d, slot);
   if (s == ParameterStatus::kUnidentified) return "unidentified";
   std::string text =
       Num(v.value(d, slot), slot == ClockModel::kOffset ? "%.3f" : "%.6f");
+  if (sigma > 0) text += " ± " + Num(sigma, "%.2g");
   if (s != ParameterStatus::kEstimated) {
     text += std::string(" (") + ToString(s) + ")";
   }
@@ -71,14 +72,20 @@ std::string FitText(const ClockModel& model, const Receptions& r,
   out << "fit: " << fit.unknowns << " unknowns, RMS pair residual "
       << Num(fit.rms_residual) << " " << unit << " (" << fit.backend << ")\n";
   for (const std::string& n : fit.notes) out << "note: " << n << "\n";
+  if (!fit.sigma_note.empty()) {
+    out << "uncertainty: " << fit.sigma_note << "\n";
+  }
   out << "\nclock\toffset [" << unit << "]\tskew [ppm]\tcentre [" << unit
       << "]\n";
   const auto centres = model.CentresFor(r.receivers);
   for (int32_t d = 0; d < r.receivers.size(); ++d) {
     out << r.receivers.name(d) << "\t"
-        << Cell(fit.values, d, ClockModel::kOffset) << "\t"
-        << Cell(fit.values, d, ClockModel::kSkew) << "\t"
-        << (centres.ok() ? std::to_string((*centres)[d]) : "?") << "\n";
+        << Cell(fit.values, d, ClockModel::kOffset,
+                fit.Sigma(d, ClockModel::kOffset))
+        << "\t"
+        << Cell(fit.values, d, ClockModel::kSkew,
+                fit.Sigma(d, ClockModel::kSkew))
+        << "\t" << (centres.ok() ? std::to_string((*centres)[d]) : "?") << "\n";
   }
   out << "\nglobal = local + offset + skew*1e-6*(local - centre)\n";
   return out.str();
@@ -96,6 +103,7 @@ nlohmann::ordered_json FitJson(const ClockModel& model, const Receptions& r,
       nlohmann::ordered_json p = {
           {"unit", spec.unit}, {"status", ToString(fit.values.status(d, s))}};
       if (fit.values.usable(d, s)) p["value"] = fit.values.value(d, s);
+      if (fit.Sigma(d, s) >= 0) p["sigma"] = fit.Sigma(d, s);
       c[spec.name] = p;
     }
     clocks.push_back(std::move(c));

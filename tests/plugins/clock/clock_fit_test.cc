@@ -106,6 +106,36 @@ TEST(ClockFit, JointRecoversOffsetsAndSkewsWithinTheNoiseLevel) {
   EXPECT_GT(fit->rms_residual, 0.3 * sigma);
 }
 
+TEST(ClockFit, JointRecoversOffsetsAndSkewsWithinTheReportedUncertainty) {
+  // Over 30 simulations of one domain, the truth relative to the reference
+  // clock lies inside value ± 1.96 σ (σ as reported) about 95 % of the time.
+  int64_t inside = 0, total = 0;
+  for (uint64_t seed = 1; seed <= 30; ++seed) {
+    ClockSimulationOptions o = OneDomain();
+    o.seed = seed;
+    Problem p = Make(o);
+    ClockFitOptions fo;
+    fo.gauge = GaugePolicy::kReference;
+    fo.reference = "c0";
+    Result<ClockFit> fit = FitClocks(*p.model, p.pairs, fo);
+    ASSERT_TRUE(fit.ok()) << fit.status().message();
+    ASSERT_FALSE(fit->sigma.empty()) << fit->sigma_note;
+    EXPECT_EQ(fit->Sigma(0, ClockModel::kSkew), 0.0) << "pinned reference";
+    for (int i = 1; i < o.clocks; ++i) {
+      const Relative truth = TrueRelative(p, i, 0);
+      const double es = fit->values.value(i, ClockModel::kSkew) - truth.skew_ppm;
+      const double eo =
+          fit->values.value(i, ClockModel::kOffset) - truth.offset_ns;
+      inside += std::abs(es) <= 1.96 * fit->Sigma(i, ClockModel::kSkew);
+      inside += std::abs(eo) <= 1.96 * fit->Sigma(i, ClockModel::kOffset);
+      total += 2;
+    }
+  }
+  const double coverage =
+      static_cast<double>(inside) / static_cast<double>(total);
+  EXPECT_NEAR(coverage, 0.95, 0.035) << inside << " of " << total;
+}
+
 TEST(ClockFit, MeanGaugeIsTheMeanOfTheClocksAndPredictsTheSame) {
   Problem p = Make(OneDomain());
   ClockFitOptions ref;
