@@ -13,6 +13,8 @@ set(MACROCAL_SHARED_DATA "${MACROCAL_SHARED_DATA_DEFAULT}" CACHE PATH
 function(macrocal_add_test_exe name labels)
   add_executable(${name} ${ARGN})
   target_compile_options(${name} PRIVATE ${MACROCAL_WARNINGS})
+  # Shared test helpers: #include "testing/...".
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE macrocal::plugins GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE
     MACROCAL_SHARED_DATA="${MACROCAL_SHARED_DATA}"

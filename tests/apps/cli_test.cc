@@ -11,51 +11,15 @@
 #include <sstream>
 #include <string>
 
+#include "testing/cli_fixture.h"
+
 namespace {
 
 namespace fs = std::filesystem;
+using macrocal::testing::RunResult;
 
-struct RunResult {
-  int exit_code;
-  std::string out;
-  std::string err;
-};
-
-class CliTest : public ::testing::Test {
+class CliTest : public macrocal::testing::CliFixture {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("macrocal_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
-  std::string Path(const std::string& name) const {
-    return (dir_ / name).string();
-  }
-
-  std::string Write(const std::string& name, const std::string& content) const {
-    std::ofstream(Path(name), std::ios::binary) << content;
-    return Path(name);
-  }
-
-  static std::string Read(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
-
-  RunResult Run(const std::string& args) const {
-    const std::string out = Path("stdout.txt"), err = Path("stderr.txt");
-    const std::string cmd =
-        std::string(MACROCAL_CLI) + " " + args + " > " + out + " 2> " + err;
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Read(out), Read(err)};
-  }
-
   // A bad input must exit 2, name the place, and write nothing.
   void ExpectBadInput(const std::string& content, const std::string& where,
                       const std::string& what) {
@@ -74,8 +38,6 @@ class CliTest : public ::testing::Test {
           << e.path();
     }
   }
-
-  fs::path dir_;
 };
 
 const char* kHeader = "transmitter,receiver,measured,truth\n";

@@ -12,46 +12,15 @@
 #include <sstream>
 #include <string>
 
+#include "testing/cli_fixture.h"
+
 namespace {
 
 namespace fs = std::filesystem;
+using macrocal::testing::RunResult;
 
-struct RunResult {
-  int exit_code;
-  std::string out;
-  std::string err;
-};
-
-class RssiCliTest : public ::testing::Test {
+class RssiCliTest : public macrocal::testing::CliFixture {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("macrocal_rssi_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const {
-    return (dir_ / name).string();
-  }
-  std::string Write(const std::string& name, const std::string& content) const {
-    std::ofstream(Path(name), std::ios::binary) << content;
-    return Path(name);
-  }
-  static std::string Read(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
-  RunResult Run(const std::string& args) const {
-    const std::string out = Path("stdout.txt"), err = Path("stderr.txt");
-    const std::string cmd =
-        std::string(MACROCAL_CLI) + " " + args + " > " + out + " 2> " + err;
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, Read(out), Read(err)};
-  }
   // Noise-free readings of 6 nodes on a 3 × 2 grid (2 m pitch, plus a small
   // offset so that distances differ), η = 2.2.
   std::string NoiseFree() const {
@@ -72,7 +41,6 @@ class RssiCliTest : public ::testing::Test {
     }
     return Write("rss.csv", s.str());
   }
-  fs::path dir_;
 };
 
 TEST_F(RssiCliTest, FitApplyCompare) {

@@ -11,6 +11,7 @@
 
 #include "macrocal/calibration.h"
 #include "ranging/tof_simulator.h"
+#include "testing/pair_rows.h"
 
 namespace macrocal::ranging {
 namespace {
@@ -165,21 +166,7 @@ TEST(TofModel, JointAgreesWithDenseLeastSquares) {
   }
 }
 
-// Helper: observations from explicit rows.
-PairObservations Rows(
-    const std::vector<std::tuple<std::string, std::string, double, double>>&
-        rows) {
-  PairObservations obs;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const auto& [t, r, m, truth] = rows[i];
-    obs.source.push_back(obs.devices.Intern(t));
-    obs.target.push_back(obs.devices.Intern(r));
-    obs.value.push_back(m);
-    obs.reference.push_back(truth);
-    obs.input_row.push_back(static_cast<int64_t>(i));
-  }
-  return obs;
-}
+using macrocal::testing::Rows;
 
 TEST(TofModel, DeviceThatOnlyTransmitsHasUnidentifiedReceiveParameters) {
   PairObservations obs = Simulate({});

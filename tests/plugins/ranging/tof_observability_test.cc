@@ -12,6 +12,7 @@
 #include "macrocal/calibration.h"
 #include "ranging/tof_model.h"
 #include "ranging/tof_simulator.h"
+#include "testing/pair_rows.h"
 
 namespace macrocal::ranging {
 namespace {
@@ -19,20 +20,7 @@ namespace {
 using ::testing::HasSubstr;
 using Slot = TofModel::Slot;
 
-PairObservations Rows(
-    const std::vector<std::tuple<std::string, std::string, double, double>>&
-        rows) {
-  PairObservations obs;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const auto& [t, r, m, truth] = rows[i];
-    obs.source.push_back(obs.devices.Intern(t));
-    obs.target.push_back(obs.devices.Intern(r));
-    obs.value.push_back(m);
-    obs.reference.push_back(truth);
-    obs.input_row.push_back(static_cast<int64_t>(i));
-  }
-  return obs;
-}
+using macrocal::testing::Rows;
 
 PairObservations Testbed(uint64_t seed, bool noise_free) {
   SimulationOptions so;
