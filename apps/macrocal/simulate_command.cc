@@ -93,6 +93,13 @@ void AddSimulateCommand(CLI::App& app, Action* run) {
   cmd->add_option("--repeats", args->options.repeats,
                   "estimates per ordered pair")
       ->capture_default_str();
+  cmd->add_option("--outliers", args->options.outlier_fraction,
+                  "fraction of estimates turned into gross errors (a late "
+                  "echo: --outlier-factor times long); adds a column outlier")
+      ->capture_default_str();
+  cmd->add_option("--outlier-factor", args->options.outlier_factor,
+                  "how many times too long an outlier reads")
+      ->capture_default_str();
   cmd->add_flag("--noise-free", args->options.noise_free,
                 "no frequency, orientation or detection-lag effects: the data "
                 "follow eq. (7) exactly");

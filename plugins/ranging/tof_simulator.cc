@@ -30,6 +30,12 @@ std::vector<std::pair<double, double>> GridPositions(int nx, int ny,
 Result<Simulation> SimulateTof(const SimulationOptions& o) {
   const DeviceVariation& v = o.variation;
   if (o.repeats < 1) return InvalidArgument("--repeats must be at least 1");
+  if (!(o.outlier_fraction >= 0 && o.outlier_fraction <= 1)) {
+    return InvalidArgument("--outliers must be a fraction between 0 and 1");
+  }
+  if (!(o.outlier_factor > 0) || !std::isfinite(o.outlier_factor)) {
+    return InvalidArgument("--outlier-factor must be a positive number");
+  }
   if (v.gain_min <= 0 || v.gain_max < v.gain_min ||
       2 * v.gain_max + std::abs(v.orientation_effect) > 1 ||
       2 * v.gain_min - std::abs(v.orientation_effect) -
@@ -161,6 +167,17 @@ Result<Simulation> SimulateTof(const SimulationOptions& o) {
       sim.rows.push_back({t, r, measured, truth});
     }
   }
+  if (o.outlier_fraction > 0) {
+    sim.with_outliers = true;
+    std::mt19937_64 outlier_rng(o.seed ^ 0x6f75746c69657273ULL);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (SimulatedRow& row : sim.rows) {
+      if (u(outlier_rng) < o.outlier_fraction) {
+        row.measured *= o.outlier_factor;
+        row.outlier = true;
+      }
+    }
+  }
   return sim;
 }
 
@@ -180,7 +197,8 @@ PairObservations SimulationToObservations(const Simulation& sim) {
 
 std::string SimulationToCsv(const Simulation& sim) {
   std::string out =
-      "transmitter,receiver,measured,truth,tx_frequency_khz,rx_frequency_khz\n";
+      "transmitter,receiver,measured,truth,tx_frequency_khz,rx_frequency_khz";
+  out += sim.with_outliers ? ",outlier\n" : "\n";
   out.reserve(sim.rows.size() * 64);
   for (const SimulatedRow& row : sim.rows) {
     const SimulatedDevice& tx = sim.devices[row.transmitter];
@@ -196,6 +214,7 @@ std::string SimulationToCsv(const Simulation& sim) {
     out += Number(tx.tx_frequency_khz);
     out += ',';
     out += Number(rx.rx_frequency_khz);
+    if (sim.with_outliers) out += row.outlier ? ",1" : ",0";
     out += '\n';
   }
   return out;

@@ -63,6 +63,11 @@ struct SimulationOptions {
   double mean_neighbours = 20.0;  // sets the square's size (random)
   int repeats = 1;                // estimates per ordered pair
   bool noise_free = false;        // no frequency, orientation or lag effects
+  // Gross errors, as a blocked line of sight gives: this fraction of the
+  // estimates (chosen from a random stream of their own, so the rest of the
+  // data are those of the clean simulation) read `outlier_factor` times long.
+  double outlier_fraction = 0.0;
+  double outlier_factor = 1.4;
   DeviceVariation variation;
 };
 
@@ -76,11 +81,13 @@ struct SimulatedDevice {
 struct SimulatedRow {
   int32_t transmitter, receiver;
   double measured, truth;
+  bool outlier = false;  // an injected gross error
 };
 
 struct Simulation {
   std::vector<SimulatedDevice> devices;
   std::vector<SimulatedRow> rows;
+  bool with_outliers = false;  // the CSV gets a column `outlier` (0/1)
 };
 
 Result<Simulation> SimulateTof(const SimulationOptions& options);

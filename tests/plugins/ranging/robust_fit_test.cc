@@ -100,5 +100,29 @@ TEST(RobustFit, ResidualsAreReportedForEveryObservation) {
   }
 }
 
+TEST(RobustFit, SimulatorInjectsOutliersWithoutChangingTheCleanRows) {
+  SimulationOptions so;
+  so.seed = 4;
+  const Simulation clean = *SimulateTof(so);
+  so.outlier_fraction = 0.05;
+  so.outlier_factor = 1.5;
+  const Simulation dirty = *SimulateTof(so);
+  ASSERT_EQ(clean.rows.size(), dirty.rows.size());
+  int64_t outliers = 0;
+  for (size_t i = 0; i < clean.rows.size(); ++i) {
+    const double expected = clean.rows[i].measured *
+                            (dirty.rows[i].outlier ? so.outlier_factor : 1.0);
+    EXPECT_DOUBLE_EQ(dirty.rows[i].measured, expected);
+    outliers += dirty.rows[i].outlier;
+  }
+  const double share =
+      static_cast<double>(outliers) / static_cast<double>(clean.rows.size());
+  EXPECT_NEAR(share, 0.05, 0.02);
+  EXPECT_NE(SimulationToCsv(dirty).find(",outlier\n"), std::string::npos);
+  EXPECT_EQ(SimulationToCsv(clean).find("outlier"), std::string::npos);
+  so.outlier_fraction = 1.5;
+  EXPECT_FALSE(SimulateTof(so).ok());
+}
+
 }  // namespace
 }  // namespace macrocal::ranging
