@@ -217,6 +217,19 @@ Status ConstraintFlags::Apply(const Model& model,
     Result<ParameterFile> file = ReadParameterFile(anchors);
     if (!file.ok()) return file.status();
     if (Status s = CheckParameterFile(*file, model, anchors); !s.ok()) return s;
+    // Values in another unit (or under other model options) would be held
+    // as they are: refuse instead.
+    const nlohmann::json current = model.options();
+    for (const auto& [key, value] : file->model_options.items()) {
+      if (current.contains(key) && current[key] != value) {
+        return InvalidInput(anchors +
+                            ": its parameters were fitted with model "
+                            "option " +
+                            key + " = " + value.dump() + ", this fit has " +
+                            current[key].dump() +
+                            " (--unit, --tie-tx-rx, --fixed-gain, --option)");
+      }
+    }
     int64_t used = 0;
     for (size_t d = 0; d < file->devices.size(); ++d) {
       if (observations.devices.Find(file->devices[d]) < 0) continue;

@@ -90,8 +90,12 @@ std::string TextReport(const Model& model, const PairObservations& obs,
     out << "uncertainty: value ± one standard error, " << r.uncertainty.scale
         << "\n";
   } else if (!r.uncertainty.skipped_because.empty()) {
-    out << "uncertainty: not computed: " << r.uncertainty.skipped_because
-        << " (--uncertainty on forces it)\n";
+    const std::string& why = r.uncertainty.skipped_because;
+    out << "uncertainty: not computed: " << why
+        << (why.find("limit") != std::string::npos
+                ? " (--uncertainty on forces it)"
+                : "")
+        << "\n";
   }
   for (const std::string& note : r.notes) out << "note: " << note << "\n";
   out << "\ndevice";
@@ -121,6 +125,13 @@ std::string TextReport(const Model& model, const PairObservations& obs,
     out << "\n";
   }
   return out.str();
+}
+
+// Four significant digits, for notes.
+std::string Sig(double v) {
+  char b[32];
+  std::snprintf(b, sizeof(b), "%.4g", v);
+  return b;
 }
 
 int RunFit(const FitArgs& args) {
@@ -187,7 +198,8 @@ int RunFit(const FitArgs& args) {
         std::to_string(loaded->observations.size()) + " rows became " +
         std::to_string(grouped.observations.size()) +
         " pair observations; median within-pair SD of the readings " +
-        FormatDouble(sd.empty() ? 0.0 : sd[sd.size() / 2]);
+        Sig(sd.empty() ? 0.0 : sd[sd.size() / 2]) + " (unit of " +
+        (*model)->columns().value + ")";
     loaded->observations = std::move(grouped.observations);
   }
   const PairObservations& obs = loaded->observations;

@@ -58,6 +58,7 @@ struct UserConstraints {
   std::vector<double> prior_mean;    // per key, NaN: no prior
   std::vector<double> prior_weight;  // per key: 1/σ²
   bool any_prior = false;
+  std::vector<std::string> notes;
 };
 
 // A direction over unknowns, sparse.
@@ -212,6 +213,7 @@ class StageSolver {
   // for the sum-to-zero shift.
   std::vector<std::vector<SparseVector>> component_directions_;
   std::vector<std::vector<int32_t>> component_unknowns_;
+  std::vector<int32_t> component_first_device_;  // per stage component
   // [scale-gauge] Per pinned scale direction: its component's devices and
   // the pinned unknown (released to the model's NormalizeGauge under
   // sum-to-zero).
@@ -759,6 +761,10 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
   extra.erase(std::unique(extra.begin(), extra.end()), extra.end());
   const ObservationGraph graph(obs_, row_used_, extra);
   const auto components = graph.Components();
+  component_first_device_.clear();
+  for (const auto& devices : components) {
+    component_first_device_.push_back(devices.front());
+  }
 
   // Holds per device, to correct directions through held parameters.
   std::vector<std::vector<const Hold*>> holds_of(num_devices_ + 1);
@@ -1337,6 +1343,12 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   if (want_uncertainty) {
     StoreUncertainty(solved->covariance, request, device_block, compact, st);
   }
+  // Report components by their number in the whole observation graph (a
+  // role-wise stage sees only part of it).
+  const ObservationGraph whole(obs_);
+  for (ComponentGauge& g : outcome.gauge) {
+    g.component = whole.component()[component_first_device_[g.component]];
+  }
   return outcome;
 }
 
@@ -1396,8 +1408,20 @@ void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
                                    const std::vector<int32_t>& device_block,
                                    const std::vector<int32_t>& compact,
                                    const FitStatistics& statistics) {
+  // A stage without standard errors after one with them (iterative): say
+  // so in a note and keep the earlier stage's.
+  auto skip = [&](const std::string& why) {
+    if (uncertainty_.available) {
+      notes_.push_back(
+          "uncertainty: no standard errors for the stage's "
+          "parameters: " +
+          why);
+    } else {
+      uncertainty_.skipped_because = why;
+    }
+  };
   if (!cofactor.computed) {
-    uncertainty_.skipped_because = cofactor.skipped_because;
+    skip(cofactor.skipped_because);
     return;
   }
   double s2 = 1.0;
@@ -1408,17 +1432,16 @@ void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
     uncertainty_.scale = "a posteriori: scaled by chi2/dof = " +
                          FormatNumber(statistics.reduced_chi2);
   } else {
-    uncertainty_.skipped_because =
-        "no degrees of freedom left to estimate the noise level";
+    skip("no degrees of freedom left to estimate the noise level");
     return;
   }
   const bool projected = options_.gauge == GaugePolicy::kSumToZero;
   if (projected && !scale_pins_.empty()) {
     // The model's NormalizeGauge is a nonlinear map of the values; its
     // effect on the covariance is not propagated.
-    uncertainty_.skipped_because =
+    skip(
         "standard errors under a scale gauge are given for --gauge reference "
-        "only";
+        "only");
     return;
   }
   uncertainty_.available = true;
@@ -1625,15 +1648,37 @@ Result<UserConstraints> ResolveUserConstraints(
       }
       for (int32_t d : devices) {
         for (int s : slot_list) {
+          if (std::find(constraints.fixed_slots.begin(),
+                        constraints.fixed_slots.end(),
+                        s) != constraints.fixed_slots.end()) {
+            if (h.parameter.empty()) continue;  // a whole device: skip it
+            return InvalidArgument(
+                "hold: " + specs[s].name + " of '" + obs.devices.name(d) +
+                "' is already fixed by an option of model '" + model.name() +
+                "' (" + model.options().dump() + ")");
+          }
           // Slots the model ties to s take the same value.
           std::vector<int> group = {s};
           for (const auto& tie : constraints.tied_slots) {
             if (std::find(tie.begin(), tie.end(), s) != tie.end()) group = tie;
           }
           for (int t : group) {
-            user.held[static_cast<size_t>(d) * slots + t] = 1;
-            values->value(d, t) =
+            const size_t key = static_cast<size_t>(d) * slots + t;
+            const double v =
                 std::isnan(h.value) ? specs[t].default_value : h.value;
+            if (user.held[key] && values->value(d, t) != v) {
+              return InvalidArgument(
+                  "hold: conflicting values for " + specs[t].name + " of '" +
+                  obs.devices.name(d) + "' (" +
+                  FormatNumber(values->value(d, t)) + " and " +
+                  std::to_string(v) + ")" +
+                  (group.size() > 1
+                       ? "; the model ties it to " +
+                             specs[group[0] == t ? group[1] : group[0]].name
+                       : std::string()));
+            }
+            user.held[key] = 1;
+            values->value(d, t) = v;
             values->set_status(d, t, ParameterStatus::kAnchored);
           }
         }
@@ -1656,12 +1701,23 @@ Result<UserConstraints> ResolveUserConstraints(
                                ": the mean must be finite and sigma a "
                                "positive finite number");
       }
+      int64_t on_held = 0;
       for (int32_t d : devices) {
         for (int s : slot_list) {
           const size_t key = static_cast<size_t>(d) * slots + s;
+          if (!user.held.empty() && user.held[key]) {
+            ++on_held;
+            continue;
+          }
           user.prior_mean[key] = p.mean;
           user.prior_weight[key] = 1.0 / (p.sigma * p.sigma);
         }
+      }
+      if (on_held > 0) {
+        user.notes.push_back(
+            "prior on " + (p.device.empty() ? std::string("*") : p.device) +
+            ":" + p.parameter + ": ignored for " + std::to_string(on_held) +
+            " held parameter(s) (a hold wins over a prior)");
       }
     }
   }
@@ -1886,6 +1942,7 @@ Result<CalibrationResult> Calibrate(const Model& model,
       ResolveUserConstraints(model, observations, options, &result.values);
   if (!resolved.ok()) return resolved.status();
   const UserConstraints& user = *resolved;
+  for (const std::string& note : user.notes) result.notes.push_back(note);
   DesignRows rows;
   if (Status s = model.Linearize(observations, result.values, &rows); !s.ok()) {
     return s;
@@ -2004,12 +2061,6 @@ Result<CalibrationResult> Calibrate(const Model& model,
     u.sigma.assign(cells, std::numeric_limits<double>::quiet_NaN());
     u.covariance.assign(cells * specs.size(),
                         std::numeric_limits<double>::quiet_NaN());
-    if (stages.size() > 1 || options.method == Method::kMean) {
-      result.notes.push_back(
-          std::string("uncertainty: the ") + ToString(options.method) +
-          " method's standard errors are conditional on the parameters it "
-          "holds at their defaults or took from an earlier stage");
-    }
   }
   const bool initialised =
       model.nonlinear() && options.method == Method::kJoint;
@@ -2052,6 +2103,13 @@ Result<CalibrationResult> Calibrate(const Model& model,
     result.gauge = std::move(outcome->gauge);
     result.statistics = outcome->statistics;
     result.robust_weight = std::move(outcome->robust_weight);
+  }
+  if (result.uncertainty.available &&
+      (stages.size() > 1 || options.method == Method::kMean)) {
+    result.notes.push_back(
+        std::string("uncertainty: the ") + ToString(options.method) +
+        " method's standard errors are conditional on the parameters it "
+        "holds at their defaults or took from an earlier stage");
   }
   if (model.nonlinear()) {
     // Residuals of the nonlinear model: exact at the final values.
