@@ -1671,7 +1671,7 @@ Result<UserConstraints> ResolveUserConstraints(
                   "hold: conflicting values for " + specs[t].name + " of '" +
                   obs.devices.name(d) + "' (" +
                   FormatNumber(values->value(d, t)) + " and " +
-                  std::to_string(v) + ")" +
+                  FormatNumber(v) + ")" +
                   (group.size() > 1
                        ? "; the model ties it to " +
                              specs[group[0] == t ? group[1] : group[0]].name
