@@ -554,7 +554,12 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
     }
     p[m + extra] = at;
   }
-  auto free_sparse = [cc](cholmod_sparse* s) { cholmod_l_free_sparse(&s, cc); };
+  // (mt->ncol may be narrowed below; it is freed at its allocated width.)
+  auto free_sparse =
+      [cc, width = static_cast<size_t>(m + extra)](cholmod_sparse* s) {
+        s->ncol = width;
+        cholmod_l_free_sparse(&s, cc);
+      };
   std::unique_ptr<cholmod_sparse, decltype(free_sparse)> mt_owner(mt,
                                                                   free_sparse);
 
@@ -569,30 +574,47 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   // sees only the pattern (a view of mt without values), so the copies
   // CHOLMOD makes of it carry no values either.
   Clock::time_point t0 = Clock::now();
-  cholmod_sparse pattern = *mt;
-  pattern.xtype = CHOLMOD_PATTERN;
-  pattern.x = nullptr;
-  cholmod_factor* factor = nullptr;
   std::string ordering_name;
-  if (n >= options.nested_dissection_min_columns) {
-    std::vector<Index> perm;
-    Index groups = 0;
-    if (CompressedNestedDissection(pattern, &perm, &groups)) {
-      cc->nmethods = 1;
-      cc->method[0].ordering = CHOLMOD_GIVEN;
-      factor = cholmod_l_analyze_p(&pattern, perm.data(), nullptr, 0, cc);
-      ordering_name = "METIS on " + std::to_string(groups) + " column groups";
-    } else {
+  auto analyse = [&](Index columns) -> cholmod_factor* {
+    cholmod_sparse pattern = *mt;
+    pattern.ncol = static_cast<size_t>(columns);
+    pattern.xtype = CHOLMOD_PATTERN;
+    pattern.x = nullptr;
+    if (n >= options.nested_dissection_min_columns) {
+      std::vector<Index> perm;
+      Index groups = 0;
+      if (CompressedNestedDissection(pattern, &perm, &groups)) {
+        cc->nmethods = 1;
+        cc->method[0].ordering = CHOLMOD_GIVEN;
+        ordering_name = "METIS on " + std::to_string(groups) + " column groups";
+        return cholmod_l_analyze_p(&pattern, perm.data(), nullptr, 0, cc);
+      }
       cc->nmethods = 2;
       cc->method[0].ordering = CHOLMOD_AMD;
       cc->method[1].ordering = CHOLMOD_METIS;
-      factor = cholmod_l_analyze(&pattern, cc);
+      return cholmod_l_analyze(&pattern, cc);
     }
-  } else {
     cc->nmethods = 1;
     cc->method[0].ordering = CHOLMOD_AMD;
-    factor = cholmod_l_analyze(&pattern, cc);
+    return cholmod_l_analyze(&pattern, cc);
+  };
+  // The covariance blocks enlarge the factor's pattern: analyse without them
+  // first, and add them only when the covariance will be computed.
+  cholmod_factor* factor = analyse(m);
+  bool with_covariance = options.covariance != nullptr;
+  if (factor != nullptr && with_covariance &&
+      cc->lnz > options.covariance->max_factor_nonzeros) {
+    char why[160];
+    std::snprintf(why, sizeof(why),
+                  "the Cholesky factor has %.3g entries (limit %.3g)", cc->lnz,
+                  options.covariance->max_factor_nonzeros);
+    solution.covariance.skipped_because = why;
+    with_covariance = false;
+  } else if (factor != nullptr && with_covariance && extra > 0) {
+    cholmod_l_free_factor(&factor, cc);
+    factor = analyse(m + extra);
   }
+  mt->ncol = static_cast<size_t>(with_covariance ? m + extra : m);
   solution.analyse_seconds = seconds_since(t0);
   if (factor == nullptr) {
     return Status(StatusCode::kNumerical, "CHOLMOD analysis failed (status " +
@@ -671,7 +693,7 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   solution.weighted_rss = rss;
   solution.solve_seconds = seconds_since(t0);
   for (Index j = 0; j < n; ++j) solution.x[j] = y[j] * scale[j];
-  if (options.covariance != nullptr) {
+  if (with_covariance) {
     t0 = Clock::now();
     if (Status s = ComputeCovariance(*options.covariance, scale, factor, cc,
                                      &solution.covariance);
