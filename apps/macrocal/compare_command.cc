@@ -108,6 +108,7 @@ int RunCompare(const CompareArgs& args) {
   if (!loaded.ok()) return Fail(cmd, loaded.status());
   Result<Aggregation> aggregation = ParseAggregation(args.aggregate);
   if (!aggregation.ok()) return Fail(cmd, aggregation.status());
+  const int64_t input_rows = loaded->observations.size();
   if (*aggregation != Aggregation::kNone) {
     loaded->observations =
         AggregateRepeatedObservations(loaded->observations, *aggregation)
@@ -139,6 +140,8 @@ int RunCompare(const CompareArgs& args) {
         {"model",
          {{"name", (*model)->name()}, {"options", (*model)->options()}}},
         {"observations", obs.size()},
+        {"input_rows", input_rows},
+        {"aggregate", ToString(*aggregation)},
         {"devices", obs.devices.size()},
         {"folds", copt.folds},
         {"seed", copt.seed},
@@ -151,9 +154,13 @@ int RunCompare(const CompareArgs& args) {
               "\n";
   } else {
     std::ostringstream out;
-    out << args.input << ": " << obs.size() << " observations, "
-        << obs.devices.size() << " devices, model " << (*model)->name() << " ("
-        << unit << ")\n";
+    out << args.input << ": " << obs.size() << " observations";
+    if (*aggregation != Aggregation::kNone) {
+      out << " (" << ToString(*aggregation) << " of each pair's repeats, "
+          << input_rows << " rows)";
+    }
+    out << ", " << obs.devices.size() << " devices, model " << (*model)->name()
+        << " (" << unit << ")\n";
     out << "error of the calibrated distance against the truth; train = "
            "fitted and evaluated on all data (the paper's protocol)";
     if (copt.folds >= 2) {
