@@ -155,9 +155,11 @@ class StageSolver {
   Status ApplyGauge(std::vector<ComponentGauge>* gauge);
   // The covariance request for the solve: one block per device, and for the
   // sum-to-zero gauge one product per direction index.
-  CovarianceRequest UncertaintyRequest(
-      const std::vector<int32_t>& compact,
-      std::vector<int32_t>* device_block) const;
+  CovarianceRequest UncertaintyRequest(const std::vector<int32_t>& compact,
+                                       std::vector<int32_t>* device_block);
+  // Standard errors of a component whose gauge is a scale (the model's
+  // NormalizeGauge): J Σ Jᵀ with J the numerical Jacobian of the map.
+  void StoreScaleGaugeUncertainty(const CovarianceResult& cofactor, double s2);
   void StoreUncertainty(const CovarianceResult& cofactor,
                         const CovarianceRequest& request,
                         const std::vector<int32_t>& device_block,
@@ -222,6 +224,17 @@ class StageSolver {
     int32_t unknown;
   };
   std::vector<ScalePin> scale_pins_;
+  // Per scale pin under sum-to-zero: its component's estimated unknowns and
+  // the index of their first unit product C·e_j in the covariance request
+  // (−1: too large for a dense covariance).
+  struct ScaleCovariance {
+    size_t pin;
+    std::vector<int32_t> unknowns;  // estimated unknowns of the component
+    std::vector<int32_t> columns;   // their compact indices
+    int64_t first_product = -1;
+  };
+  std::vector<ScaleCovariance> scale_covariance_;
+  size_t direction_products_ = 0;  // products for the linear directions
 };
 
 std::string StageSolver::DeviceOf(int32_t u) const {
@@ -1353,8 +1366,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
 }
 
 CovarianceRequest StageSolver::UncertaintyRequest(
-    const std::vector<int32_t>& compact,
-    std::vector<int32_t>* device_block) const {
+    const std::vector<int32_t>& compact, std::vector<int32_t>* device_block) {
   CovarianceRequest request;
   if (options_.uncertainty == UncertaintyMode::kOn) {
     request.max_factor_nonzeros = std::numeric_limits<double>::infinity();
@@ -1392,6 +1404,30 @@ CovarianceRequest StageSolver::UncertaintyRequest(
           if (compact[u] >= 0) request.products[a].emplace_back(compact[u], x);
         }
       }
+    }
+  }
+  direction_products_ = request.products.size();
+  // Scale gauges under sum-to-zero: the whole covariance of the component
+  // (small networks only), one unit product per estimated unknown.
+  constexpr size_t kMaxDenseUnknowns = 2000;
+  scale_covariance_.clear();
+  if (options_.gauge == GaugePolicy::kSumToZero) {
+    for (size_t p = 0; p < scale_pins_.size(); ++p) {
+      ScaleCovariance sc;
+      sc.pin = p;
+      std::vector<uint8_t> in_component(num_devices_, 0);
+      for (int32_t d : scale_pins_[p].devices) in_component[d] = 1;
+      for (int32_t u = 0; u < mapping_.num_unknowns(); ++u) {
+        const int32_t owner = mapping_.owner(u);
+        if (compact[u] < 0 || owner < 0 || !in_component[owner]) continue;
+        sc.unknowns.push_back(u);
+        sc.columns.push_back(compact[u]);
+      }
+      if (sc.columns.size() <= kMaxDenseUnknowns) {
+        sc.first_product = static_cast<int64_t>(request.products.size());
+        for (int32_t j : sc.columns) request.products.push_back({{j, 1.0}});
+      }
+      scale_covariance_.push_back(std::move(sc));
     }
   }
   return request;
@@ -1436,19 +1472,11 @@ void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
     return;
   }
   const bool projected = options_.gauge == GaugePolicy::kSumToZero;
-  if (projected && !scale_pins_.empty()) {
-    // The model's NormalizeGauge is a nonlinear map of the values; its
-    // effect on the covariance is not propagated.
-    skip(
-        "standard errors under a scale gauge are given for --gauge reference "
-        "only");
-    return;
-  }
   uncertainty_.available = true;
   const int32_t n = mapping_.num_unknowns();
   // Per component: directions as dense columns over unknowns, G⁻¹ and WᵀY.
   std::vector<int32_t> component_of(n, -1);
-  const size_t k_max = request.products.size();
+  const size_t k_max = direction_products_;
   std::vector<std::vector<double>> direction(k_max);
   std::vector<Eigen::MatrixXd> g_inverse(component_unknowns_.size());
   std::vector<Eigen::MatrixXd> wty(component_unknowns_.size());
@@ -1530,6 +1558,89 @@ void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
               std::sqrt(std::max(c, 0.0));
         }
       }
+    }
+  }
+  if (projected && !scale_pins_.empty())
+    StoreScaleGaugeUncertainty(cofactor, s2);
+}
+
+void StageSolver::StoreScaleGaugeUncertainty(const CovarianceResult& cofactor,
+                                             double s2) {
+  const int slots = num_slots_;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const ScaleCovariance& sc : scale_covariance_) {
+    const std::vector<int32_t>& devices = scale_pins_[sc.pin].devices;
+    auto clear = [&](int32_t d) {
+      for (int a = 0; a < slots; ++a) {
+        uncertainty_.sigma[static_cast<size_t>(d) * slots + a] = nan;
+        for (int b = 0; b < slots; ++b) {
+          uncertainty_
+              .covariance[(static_cast<size_t>(d) * slots + a) * slots + b] =
+              nan;
+        }
+      }
+    };
+    if (sc.first_product < 0) {
+      for (int32_t d : devices) clear(d);
+      notes_.push_back(
+          "uncertainty: a component of " + std::to_string(devices.size()) +
+          " devices is too large for the scale gauge's dense covariance; "
+          "standard errors there with --gauge reference");
+      continue;
+    }
+    // Σ over the component's estimated unknowns (reference gauge, pinned
+    // scale), then J by differences of NormalizeGauge at the reported point.
+    const int m = static_cast<int>(sc.columns.size());
+    Eigen::MatrixXd sigma(m, m);
+    for (int j = 0; j < m; ++j) {
+      const std::vector<double>& col = cofactor.product[sc.first_product + j];
+      for (int k = 0; k < m; ++k) sigma(k, j) = col[sc.columns[k]];
+    }
+    // Rows of J: every (device, slot) of the component.
+    std::vector<std::pair<int32_t, int>> rows;
+    for (int32_t d : devices) {
+      for (int a = 0; a < slots; ++a) rows.emplace_back(d, a);
+    }
+    Eigen::MatrixXd jac =
+        Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()), m);
+    for (int j = 0; j < m; ++j) {
+      const int32_t u = sc.unknowns[j];
+      const double x = CurrentValue(u);
+      const double h = 1e-6 * (1.0 + std::abs(x));
+      ParameterValues moved = values_;
+      for (const int64_t* key = mapping_.members_begin(u);
+           key != mapping_.members_end(u); ++key) {
+        moved.value(static_cast<int32_t>(*key / slots),
+                    static_cast<int>(*key % slots)) += h;
+      }
+      model_.NormalizeGauge(devices, &moved);
+      for (size_t r = 0; r < rows.size(); ++r) {
+        const auto [d, a] = rows[r];
+        jac(static_cast<Eigen::Index>(r), j) =
+            (moved.value(d, a) - values_.value(d, a)) / h;
+      }
+    }
+    const Eigen::MatrixXd cov = s2 * jac * sigma * jac.transpose();
+    for (size_t r = 0; r < rows.size(); ++r) {
+      const auto [d, a] = rows[r];
+      for (size_t q = 0; q < rows.size(); ++q) {
+        if (rows[q].first != d) continue;
+        const int b = rows[q].second;
+        const bool known =
+            values_.status(d, a) == ParameterStatus::kEstimated &&
+            values_.status(d, b) == ParameterStatus::kEstimated;
+        uncertainty_
+            .covariance[(static_cast<size_t>(d) * slots + a) * slots + b] =
+            known ? cov(static_cast<Eigen::Index>(r),
+                        static_cast<Eigen::Index>(q))
+                  : nan;
+      }
+      uncertainty_.sigma[static_cast<size_t>(d) * slots + a] =
+          values_.status(d, a) == ParameterStatus::kEstimated
+              ? std::sqrt(std::max(cov(static_cast<Eigen::Index>(r),
+                                       static_cast<Eigen::Index>(r)),
+                                   0.0))
+              : nan;
     }
   }
 }

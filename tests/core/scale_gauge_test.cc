@@ -119,7 +119,11 @@ TEST(ScaleGauge, ReferencePolicyPinsTheReferenceDevice) {
 
 TEST(ScaleGauge, SumToZeroHandsTheComponentToTheModel) {
   const RateModel model(RateModel::Gauge::kScale);
-  Result<CalibrationResult> r = Calibrate(model, Data(kRates, 1e-3), {});
+  // (Standard errors off: their Jacobian calls NormalizeGauge once more per
+  // estimated unknown.)
+  CalibrationOptions o;
+  o.uncertainty = UncertaintyMode::kOff;
+  Result<CalibrationResult> r = Calibrate(model, Data(kRates, 1e-3), o);
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_EQ(model.normalize_calls, 1);
   EXPECT_TRUE(r->gauge[0].pinned.empty());

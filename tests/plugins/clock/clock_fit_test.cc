@@ -136,6 +136,44 @@ TEST(ClockFit, JointRecoversOffsetsAndSkewsWithinTheReportedUncertainty) {
   EXPECT_NEAR(coverage, 0.95, 0.035) << inside << " of " << total;
 }
 
+TEST(ClockFit, MeanGaugeUncertaintyCoversTheNormalisedTruth) {
+  // The truth relative to c0, mapped by the model into the mean-of-clocks
+  // gauge, must lie inside value ± 1.96 σ about 95 % of the time.
+  int64_t inside = 0, total = 0;
+  for (uint64_t seed = 1; seed <= 30; ++seed) {
+    ClockSimulationOptions o = OneDomain();
+    o.seed = seed;
+    Problem p = Make(o);
+    ClockFitOptions fo;  // sum-to-zero: the mean of the clocks
+    Result<ClockFit> fit = FitClocks(*p.model, p.pairs, fo);
+    ASSERT_TRUE(fit.ok()) << fit.status().message();
+    ASSERT_FALSE(fit->sigma.empty()) << fit->sigma_note;
+    ParameterValues truth(o.clocks, {0.0, 0.0});
+    for (int i = 0; i < o.clocks; ++i) {
+      const Relative r = TrueRelative(p, i, 0);
+      truth.value(i, ClockModel::kSkew) = i == 0 ? 0.0 : r.skew_ppm;
+      truth.value(i, ClockModel::kOffset) = i == 0 ? 0.0 : r.offset_ns;
+      truth.set_status(i, ClockModel::kSkew, ParameterStatus::kEstimated);
+      truth.set_status(i, ClockModel::kOffset, ParameterStatus::kEstimated);
+    }
+    std::vector<int32_t> all(o.clocks);
+    std::iota(all.begin(), all.end(), 0);
+    p.model->NormalizeGauge(all, &truth);
+    for (int i = 0; i < o.clocks; ++i) {
+      for (int slot : {ClockModel::kOffset, ClockModel::kSkew}) {
+        const double sigma = fit->Sigma(i, slot);
+        ASSERT_GT(sigma, 0.0) << "clock " << i << " slot " << slot;
+        inside += std::abs(fit->values.value(i, slot) - truth.value(i, slot)) <=
+                  1.96 * sigma;
+        ++total;
+      }
+    }
+  }
+  const double coverage =
+      static_cast<double>(inside) / static_cast<double>(total);
+  EXPECT_NEAR(coverage, 0.95, 0.035) << inside << " of " << total;
+}
+
 TEST(ClockFit, MeanGaugeIsTheMeanOfTheClocksAndPredictsTheSame) {
   Problem p = Make(OneDomain());
   ClockFitOptions ref;
