@@ -1356,11 +1356,16 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   if (want_uncertainty) {
     StoreUncertainty(solved->covariance, request, device_block, compact, st);
   }
-  // Report components by their number in the whole observation graph (a
-  // role-wise stage sees only part of it).
-  const ObservationGraph whole(obs_);
-  for (ComponentGauge& g : outcome.gauge) {
-    g.component = whole.component()[component_first_device_[g.component]];
+  // Report components by their number in the whole observation graph. A
+  // masked (role-wise) stage sees only part of it and shared unknowns join
+  // components; otherwise the stage's numbering is already the whole graph's.
+  bool renumber = !stage.mask.empty();
+  for (int32_t u = 0; u < n && !renumber; ++u) renumber = mapping_.owner(u) < 0;
+  if (renumber) {
+    const ObservationGraph whole(obs_);
+    for (ComponentGauge& g : outcome.gauge) {
+      g.component = whole.component()[component_first_device_[g.component]];
+    }
   }
   return outcome;
 }

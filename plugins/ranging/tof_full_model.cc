@@ -80,16 +80,7 @@ Result<std::unique_ptr<Model>> TofFullModel::Create(
   return std::unique_ptr<Model>(new TofFullModel(std::move(o)));
 }
 
-PairColumns TofFullModel::columns() const {
-  PairColumns c;
-  c.source = "transmitter";
-  c.target = "receiver";
-  c.value = "measured";
-  c.reference = "truth";
-  c.weight = "weight";
-  c.reference_must_be_positive = true;
-  return c;
-}
+PairColumns TofFullModel::columns() const { return RangingColumns(); }
 
 std::vector<GaugeDirection> TofFullModel::declared_gauge() const {
   std::vector<GaugeDirection> g = {

@@ -36,7 +36,7 @@ Result<std::unique_ptr<Model>> TofModel::Create(const nlohmann::json& json) {
   return std::unique_ptr<Model>(new TofModel(std::move(options)));
 }
 
-PairColumns TofModel::columns() const {
+PairColumns RangingColumns() {
   PairColumns c;
   c.source = "transmitter";
   c.target = "receiver";
@@ -46,6 +46,8 @@ PairColumns TofModel::columns() const {
   c.reference_must_be_positive = true;
   return c;
 }
+
+PairColumns TofModel::columns() const { return RangingColumns(); }
 
 std::vector<GaugeDirection> TofModel::declared_gauge() const {
   return {{"tx_bias + c, rx_bias - c", {1, -1, 0, 0}},

@@ -41,6 +41,10 @@ struct TofOptions {
   bool fixed_gain = false;
 };
 
+// The CSV layout of ranging observations: transmitter, receiver, measured,
+// truth (> 0), weight. Shared by the tof and tof-full models.
+PairColumns RangingColumns();
+
 class TofModel : public Model {
  public:
   enum Slot { kTxBias = 0, kRxBias = 1, kTxGain = 2, kRxGain = 3 };

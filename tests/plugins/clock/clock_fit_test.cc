@@ -123,7 +123,8 @@ TEST(ClockFit, JointRecoversOffsetsAndSkewsWithinTheReportedUncertainty) {
     EXPECT_EQ(fit->Sigma(0, ClockModel::kSkew), 0.0) << "pinned reference";
     for (int i = 1; i < o.clocks; ++i) {
       const Relative truth = TrueRelative(p, i, 0);
-      const double es = fit->values.value(i, ClockModel::kSkew) - truth.skew_ppm;
+      const double es =
+          fit->values.value(i, ClockModel::kSkew) - truth.skew_ppm;
       const double eo =
           fit->values.value(i, ClockModel::kOffset) - truth.offset_ns;
       inside += std::abs(es) <= 1.96 * fit->Sigma(i, ClockModel::kSkew);
