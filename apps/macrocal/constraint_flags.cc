@@ -3,7 +3,9 @@
 #include <cmath>
 #include <string_view>
 
+#include "macrocal/constraint_files.h"
 #include "macrocal/csv_table.h"
+#include "macrocal/input_file.h"
 #include "macrocal/parameter_file.h"
 
 namespace macrocal::cli {
@@ -139,116 +141,37 @@ Status ConstraintFlags::Apply(const Model& model,
     if (!p.ok()) return p.status();
     options->priors.push_back(*p);
   }
-  auto column = [](const CsvTable& t, const char* name,
-                   bool required) -> Result<int> {
-    const int c = t.ColumnIndex(name);
-    if (c < 0 && required) {
-      return InvalidInput(t.name() + ":1: missing column '" + name + "'");
-    }
-    return c;
-  };
+  const DeviceRegistry& devices = observations.devices;
   if (!hold_file.empty()) {
-    Result<CsvTable> t = CsvTable::ReadFile(hold_file);
-    if (!t.ok()) return t.status();
-    Result<int> dc = column(*t, "device", true),
-                pc = column(*t, "parameter", true),
-                vc = column(*t, "value", false);
-    if (!dc.ok()) return dc.status();
-    if (!pc.ok()) return pc.status();
-    for (int64_t r = 0; r < t->num_rows(); ++r) {
-      HeldParameter h;
-      h.device = std::string(t->Field(r, *dc));
-      h.parameter = std::string(t->Field(r, *pc));
-      if (h.device == "*") h.device.clear();
-      if (!h.parameter.empty() && model.SlotIndex(h.parameter) < 0) {
-        return InvalidInput(t->Where(r, *pc) + ": model '" + model.name() +
-                            "' has no parameter '" + h.parameter + "'");
-      }
-      if (!h.device.empty() && observations.devices.Find(h.device) < 0) {
-        return InvalidInput(t->Where(r, *dc) + ": device '" + h.device +
-                            "' is not in the observations");
-      }
-      if (*vc >= 0 && !t->Field(r, *vc).empty()) {
-        Result<double> v =
-            ParseFiniteDouble(t->Field(r, *vc), t->Where(r, *vc), "value");
-        if (!v.ok()) return v.status();
-        h.value = *v;
-      }
-      options->hold.push_back(h);
-    }
+    Result<CsvTable> table = CsvTable::ReadFile(hold_file);
+    if (!table.ok()) return table.status();
+    Result<std::vector<HeldParameter>> holds =
+        ReadHoldTable(*table, model, devices);
+    if (!holds.ok()) return holds.status();
+    options->hold.insert(options->hold.end(), holds->begin(), holds->end());
   }
   if (!prior_file.empty()) {
-    Result<CsvTable> t = CsvTable::ReadFile(prior_file);
-    if (!t.ok()) return t.status();
-    Result<int> dc = column(*t, "device", true),
-                pc = column(*t, "parameter", true),
-                mc = column(*t, "mean", true), sc = column(*t, "sigma", true);
-    for (const Result<int>* c : {&dc, &pc, &mc, &sc}) {
-      if (!c->ok()) return c->status();
-    }
-    for (int64_t r = 0; r < t->num_rows(); ++r) {
-      ParameterPrior p;
-      p.device = std::string(t->Field(r, *dc));
-      p.parameter = std::string(t->Field(r, *pc));
-      if (p.device == "*") p.device.clear();
-      if (model.SlotIndex(p.parameter) < 0) {
-        return InvalidInput(t->Where(r, *pc) + ": model '" + model.name() +
-                            "' has no parameter '" + p.parameter + "'");
-      }
-      if (!p.device.empty() && observations.devices.Find(p.device) < 0) {
-        return InvalidInput(t->Where(r, *dc) + ": device '" + p.device +
-                            "' is not in the observations");
-      }
-      Result<double> mean =
-          ParseFiniteDouble(t->Field(r, *mc), t->Where(r, *mc), "mean");
-      if (!mean.ok()) return mean.status();
-      Result<double> sigma =
-          ParseFiniteDouble(t->Field(r, *sc), t->Where(r, *sc), "sigma");
-      if (!sigma.ok()) return sigma.status();
-      if (!(*sigma > 0)) {
-        return InvalidInput(t->Where(r, *sc) + ": sigma must be positive");
-      }
-      p.mean = *mean;
-      p.sigma = *sigma;
-      options->priors.push_back(p);
-    }
+    Result<CsvTable> table = CsvTable::ReadFile(prior_file);
+    if (!table.ok()) return table.status();
+    Result<std::vector<ParameterPrior>> priors =
+        ReadPriorTable(*table, model, devices);
+    if (!priors.ok()) return priors.status();
+    options->priors.insert(options->priors.end(), priors->begin(),
+                           priors->end());
   }
   if (!anchors.empty()) {
     Result<ParameterFile> file = ReadParameterFile(anchors);
     if (!file.ok()) return file.status();
-    if (Status s = CheckParameterFile(*file, model, anchors); !s.ok()) return s;
-    // Values in another unit (or under other model options) would be held
-    // as they are: refuse instead.
-    const nlohmann::json current = model.options();
-    for (const auto& [key, value] : file->model_options.items()) {
-      if (current.contains(key) && current[key] != value) {
-        return InvalidInput(anchors +
-                            ": its parameters were fitted with model "
-                            "option " +
-                            key + " = " + value.dump() + ", this fit has " +
-                            current[key].dump() +
-                            " (--unit, --tie-tx-rx, --fixed-gain, --option)");
-      }
+    Result<std::vector<HeldParameter>> holds =
+        AnchorHolds(*file, InputName(anchors), model, devices);
+    if (!holds.ok()) {
+      const Status& s = holds.status();
+      if (s.message().find("model option") == std::string::npos) return s;
+      return Status(s.code(), s.message() +
+                                  " (--unit, --tie-tx-rx, --fixed-gain, "
+                                  "--option)");
     }
-    int64_t used = 0;
-    for (size_t d = 0; d < file->devices.size(); ++d) {
-      if (observations.devices.Find(file->devices[d]) < 0) continue;
-      ++used;
-      for (size_t s = 0; s < file->parameter_names.size(); ++s) {
-        const int32_t fd = static_cast<int32_t>(d);
-        const int slot = static_cast<int>(s);
-        if (!file->values.usable(fd, slot)) continue;
-        HeldParameter h;
-        h.device = file->devices[d];
-        h.parameter = file->parameter_names[s];
-        h.value = file->values.value(fd, slot);
-        options->hold.push_back(h);
-      }
-    }
-    if (used == 0) {
-      return InvalidInput(anchors +
-                          ": none of its devices is in the observations");
-    }
+    options->hold.insert(options->hold.end(), holds->begin(), holds->end());
   }
   return Status::Ok();
 }

@@ -1,10 +1,5 @@
 #include "macrocal/csv_table.h"
 
-#include <fcntl.h>
-#include <sys/mman.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
@@ -25,18 +20,24 @@
 #include <unordered_map>
 #include <utility>
 
+#include "huge_pages.h"
+#include "macrocal/input_file.h"
+
 namespace macrocal {
 namespace {
 
-// Rows longer than this cannot be addressed by the 31-bit field lengths.
-constexpr size_t kMaxRowLength = (size_t{1} << 31) - 1;
+// A record (a line, or several joined by line breaks in quoted fields) may
+// be at most this long; the 31-bit field lengths could address 2 GiB.
+constexpr size_t kMaxRowLength = CsvTable::kMaxLineBytes;
 
 // Characters that end an unquoted field. '\0' is the sentinel std::string
-// keeps after its last character; an embedded '\0' is checked for separately.
+// keeps after its last character (the text has no other: ParseText refuses
+// NUL bytes); '\r' ends a line only as part of "\r\n".
 constexpr std::array<bool, 256> kStopsUnquoted = [] {
   std::array<bool, 256> table{};
   table[static_cast<unsigned char>(',')] = true;
   table[static_cast<unsigned char>('\n')] = true;
+  table[static_cast<unsigned char>('\r')] = true;
   table[0] = true;
   return table;
 }();
@@ -66,78 +67,6 @@ size_t CountNewlines(const char* begin, const char* end) {
   return count + static_cast<size_t>(std::count(begin, end, '\n'));
 }
 
-std::string ErrnoText(int error) { return std::strerror(error); }
-
-// Asks for transparent huge pages on a large buffer that is about to be
-// filled. Where first-touch page faults are expensive (virtual machines) this
-// makes the difference between ~0.05 and ~0.4 us per row; it is only advice.
-void AdviseHugePages([[maybe_unused]] const void* data,
-                     [[maybe_unused]] size_t bytes) {
-#ifdef MADV_HUGEPAGE
-  constexpr uintptr_t kHugePage = uintptr_t{2} << 20;
-  if (bytes < 2 * kHugePage) return;
-  const uintptr_t address = reinterpret_cast<uintptr_t>(data);
-  const uintptr_t first = (address + kHugePage - 1) & ~(kHugePage - 1);
-  const uintptr_t last = (address + bytes) & ~(kHugePage - 1);
-  if (last > first) {
-    ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
-  }
-#endif
-}
-
-// Reads the whole file with as few read() calls as possible.
-Status ReadWholeFile(const std::string& path, std::string* text) {
-  int fd;
-  do {
-    fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  } while (fd < 0 && errno == EINTR);
-  if (fd < 0) {
-    const int error = errno;
-    if (error == ENOENT || error == ENOTDIR) {
-      return Status(StatusCode::kNotFound, path + ": no such file");
-    }
-    return Status(StatusCode::kNotFound,
-                  path + ": cannot open (" + ErrnoText(error) + ")");
-  }
-  struct stat info {};
-  if (::fstat(fd, &info) != 0) {
-    const int error = errno;
-    ::close(fd);
-    return Status(StatusCode::kIoError,
-                  path + ": cannot read (" + ErrnoText(error) + ")");
-  }
-  if (S_ISDIR(info.st_mode)) {
-    ::close(fd);
-    return Status(StatusCode::kNotFound, path + ": is a directory, not a file");
-  }
-  // For a regular file one read() fills the buffer and a second one sees the
-  // end; pipes and special files grow the buffer as needed.
-  size_t capacity = S_ISREG(info.st_mode) && info.st_size > 0
-                        ? static_cast<size_t>(info.st_size) + 1
-                        : size_t{1} << 16;
-  text->reserve(capacity);
-  AdviseHugePages(text->data(), text->capacity());
-  text->resize(capacity);
-  size_t used = 0;
-  for (;;) {
-    if (used == text->size()) text->resize(text->size() * 2);
-    const ssize_t got = ::read(fd, text->data() + used, text->size() - used);
-    if (got < 0) {
-      if (errno == EINTR) continue;
-      const int error = errno;
-      ::close(fd);
-      text->clear();
-      return Status(StatusCode::kIoError,
-                    path + ": cannot read (" + ErrnoText(error) + ")");
-    }
-    if (got == 0) break;
-    used += static_cast<size_t>(got);
-  }
-  ::close(fd);
-  text->resize(used);
-  return Status::Ok();
-}
-
 std::string Quoted(std::string_view text) {
   constexpr size_t kMaxShown = 64;
   if (text.size() <= kMaxShown) return "'" + std::string(text) + "'";
@@ -147,10 +76,11 @@ std::string Quoted(std::string_view text) {
 }  // namespace
 
 Result<CsvTable> CsvTable::ReadFile(const std::string& path) {
-  std::string text;
-  Status status = ReadWholeFile(path, &text);
-  if (!status.ok()) return status;
-  return Parse(std::move(text), path);
+  InputLimits limits;
+  limits.max_line_bytes = kMaxLineBytes;
+  Result<std::string> text = ReadInputFile(path, limits);
+  if (!text.ok()) return text.status();
+  return Parse(std::move(text).value(), InputName(path));
 }
 
 Result<CsvTable> CsvTable::Parse(std::string text, std::string name) {
@@ -204,7 +134,8 @@ Status CsvTable::ParseRecord(size_t begin, int64_t line, Record* record) {
   uint32_t column = 0;      // 0-based index of the field being parsed
   auto too_long = [&] {
     return InvalidInput(name_ + ":" + std::to_string(line) +
-                        ": the line is too long (2 GiB or more)");
+                        ": the line is longer than " +
+                        std::to_string(kMaxRowLength >> 20) + " MiB");
   };
   for (;;) {
     while (IsBlank(*s)) ++s;  // stops at the '\0' after the text
@@ -257,6 +188,8 @@ Status CsvTable::ParseRecord(size_t begin, int64_t line, Record* record) {
       } else if (*s == '\r' && (s + 1 == end || s[1] == '\n')) {
         record->end = static_cast<size_t>(s - base);
         record->next = std::min(record->end + 2, text_.size());
+      } else if (*s == '\r') {
+        return BareCarriageReturn(line + extra_lines, column);
       } else {
         return InvalidInput(name_ + ":" + std::to_string(line + extra_lines) +
                             ":" + std::to_string(column) +
@@ -267,20 +200,14 @@ Status CsvTable::ParseRecord(size_t begin, int64_t line, Record* record) {
     }
     // Unquoted field: up to the next ',' or line break.
     const char* const field_begin = s;
-    for (;;) {
-      while (!kStopsUnquoted[static_cast<unsigned char>(*s)]) ++s;
-      if (*s == '\0' && s < end) {  // an embedded NUL, not the sentinel
-        ++s;
-        continue;
-      }
-      break;
+    while (!kStopsUnquoted[static_cast<unsigned char>(*s)]) ++s;
+    if (*s == '\r' && s + 1 < end && s[1] != '\n') {
+      return BareCarriageReturn(line + extra_lines, column + 1);
     }
     const char* field_end = s;
     const bool at_line_end = *s != ',';
-    if (at_line_end && field_end > field_begin && field_end[-1] == '\r') {
-      --field_end;  // the '\r' of "\r\n"
-    }
     const char* const line_end = field_end;
+    if (*s == '\r') ++s;  // to the '\n' of "\r\n", or the end
     while (field_end > field_begin && IsBlank(field_end[-1])) --field_end;
     if (static_cast<size_t>(line_end - row) > kMaxRowLength) return too_long();
     record->extents.push_back(static_cast<uint32_t>(field_begin - row));
@@ -297,6 +224,14 @@ Status CsvTable::ParseRecord(size_t begin, int64_t line, Record* record) {
   if (record->end - begin > kMaxRowLength) return too_long();
   record->lines = 1 + extra_lines;
   return Status::Ok();
+}
+
+Status CsvTable::BareCarriageReturn(int64_t line, uint32_t column) const {
+  return InvalidInput(
+      name_ + ":" + std::to_string(line) + ":" + std::to_string(column) +
+      ": a carriage return (CR) that does not end a line; if the file has "
+      "CR-only line endings (classic Mac OS), save it with LF or CRLF line "
+      "endings");
 }
 
 void CsvTable::Widen() {
@@ -350,6 +285,12 @@ Status CsvTable::ParseText() {
   const size_t size = text_.size();
   size_t pos = 0;
   if (size >= 3 && std::memcmp(base, "\xEF\xBB\xBF", 3) == 0) pos = 3;
+  if (const void* nul = std::memchr(base, '\0', size)) {
+    const size_t at = static_cast<size_t>(static_cast<const char*>(nul) - base);
+    return InvalidInput(name_ + ":" +
+                        std::to_string(1 + std::count(base, base + at, '\n')) +
+                        ": a NUL byte: this is binary data, not a text file");
+  }
 
   // Skips blank lines from `pos`; returns false at the end of the text.
   int64_t line = 1;

@@ -1,6 +1,8 @@
 #include "macrocal/pair_observation_io.h"
 
+#include <cmath>
 #include <string>
+#include <utility>
 
 namespace macrocal {
 namespace {
@@ -12,6 +14,15 @@ Status MissingColumn(const CsvTable& table, const std::string& column,
   return Status(StatusCode::kInvalidInput,
                 table.name() + ":1: missing column '" + column + "'" + why +
                     " (the header has: " + have + ")");
+}
+
+Status CheckMagnitude(double v, const CsvTable& table, int64_t row,
+                      int column) {
+  if (std::abs(v) <= kMaxObservationMagnitude) return Status::Ok();
+  return InvalidInput(table.Where(row, column) + ": " +
+                      QuotedForMessage(table.Field(row, column)) +
+                      " is beyond ±1e150, the range in which macrocal can "
+                      "square numbers without overflow");
 }
 
 }  // namespace
@@ -53,14 +64,26 @@ Result<PairObservations> ReadPairObservations(const CsvTable& table,
       return InvalidInput(table.Where(r, target) + ": empty device id");
     }
     if (s == t) {
-      return InvalidInput(table.Where(r, target) + ": device '" +
-                          std::string(s) + "' is paired with itself");
+      return InvalidInput(table.Where(r, target) + ": device " +
+                          QuotedForMessage(s) + " is paired with itself");
     }
     Result<double> v = ParseFiniteDouble(table.Field(r, value),
                                          table.Where(r, value), columns.value);
     if (!v.ok()) return v.status();
-    obs.source.push_back(obs.devices.Intern(s));
-    obs.target.push_back(obs.devices.Intern(t));
+    if (Status range = CheckMagnitude(*v, table, r, value); !range.ok()) {
+      return range;
+    }
+    // Ids are checked once, when first seen.
+    for (const auto& [id, column] : {std::pair{s, source}, {t, target}}) {
+      const int32_t known = obs.devices.size();
+      const int32_t index = obs.devices.Intern(id);
+      (column == source ? obs.source : obs.target).push_back(index);
+      if (index < known) continue;
+      if (const char* why = InvalidDeviceId(id)) {
+        return InvalidInput(table.Where(r, column) + ": device id " +
+                            QuotedForMessage(id) + " " + why);
+      }
+    }
     obs.value.push_back(*v);
     obs.input_row.push_back(r);
     if (reference >= 0) {
@@ -68,6 +91,10 @@ Result<PairObservations> ReadPairObservations(const CsvTable& table,
           ParseFiniteDouble(table.Field(r, reference),
                             table.Where(r, reference), columns.reference);
       if (!ref.ok()) return ref.status();
+      if (Status range = CheckMagnitude(*ref, table, r, reference);
+          !range.ok()) {
+        return range;
+      }
       if (columns.reference_must_be_positive && !(*ref > 0)) {
         return InvalidInput(table.Where(r, reference) + ": " +
                             columns.reference + " must be > 0, found '" +

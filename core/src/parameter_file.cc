@@ -2,11 +2,11 @@
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 #include <unordered_map>
 
 #include "macrocal/csv_table.h"
+#include "macrocal/input_file.h"
 #include "macrocal/observation_graph.h"
 
 namespace macrocal {
@@ -174,27 +174,34 @@ std::string ParametersToCsv(const Model& model, const PairObservations& obs,
 }
 
 namespace {
-Result<ParameterFile> ParseParameterFile(const std::string& path);
+Result<ParameterFile> ParseParameterJson(std::string_view text,
+                                         const std::string& path);
 }  // namespace
 
 Result<ParameterFile> ReadParameterFile(const std::string& path) {
+  Result<std::string> text = ReadInputFile(path);
+  if (!text.ok()) return text.status();
+  return ParseParameterFile(*text, InputName(path));
+}
+
+Result<ParameterFile> ParseParameterFile(std::string_view text,
+                                         const std::string& name) {
   // Any type mismatch nlohmann reports (a string where a number belongs, ...)
   // is bad input, not a crash.
   try {
-    return ParseParameterFile(path);
+    return ParseParameterJson(text, name);
   } catch (const nlohmann::json::exception& e) {
-    return InvalidInput(path + ": not a valid macrocal parameter file (" +
+    return InvalidInput(name + ": not a valid macrocal parameter file (" +
                         e.what() + ")");
   }
 }
 
 namespace {
-Result<ParameterFile> ParseParameterFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status(StatusCode::kNotFound, path + ": no such file");
+Result<ParameterFile> ParseParameterJson(std::string_view text,
+                                         const std::string& path) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     return InvalidInput(path + ": not valid JSON (" + e.what() + ")");
   }
@@ -238,6 +245,7 @@ Result<ParameterFile> ParseParameterFile(const std::string& path) {
   }
   const auto& devices = j["devices"];
   file.values = ParameterValues(static_cast<int32_t>(devices.size()), defaults);
+  std::unordered_map<std::string, size_t> first_entry;
   for (size_t d = 0; d < devices.size(); ++d) {
     const std::string at = "/devices/" + std::to_string(d);
     const auto& dev = devices[d];
@@ -245,7 +253,13 @@ Result<ParameterFile> ParseParameterFile(const std::string& path) {
         !dev.contains("parameters") || !dev["parameters"].is_object()) {
       return bad(at + ": needs \"id\" and \"parameters\"");
     }
-    file.devices.push_back(dev["id"].get<std::string>());
+    const std::string& id = dev["id"].get_ref<const std::string&>();
+    if (auto [it, fresh] = first_entry.emplace(id, d); !fresh) {
+      return bad(at + "/id: device '" + id +
+                 "' is listed twice (also /devices/" +
+                 std::to_string(it->second) + ")");
+    }
+    file.devices.push_back(id);
     for (size_t s = 0; s < names.size(); ++s) {
       const std::string pat = at + "/parameters/" + names[s];
       if (!dev["parameters"].contains(names[s]))

@@ -18,6 +18,7 @@
 #include <tuple>
 #include <utility>
 
+#include "huge_pages.h"
 #include "selected_inverse.h"
 
 namespace macrocal {
@@ -68,25 +69,8 @@ const char* OrderingName(int ordering) {
 //
 // CHOLMOD writes its large blocks (the factor, the permuted copies of the
 // system) right after allocating them, so a large solve spends much of its
-// time in page faults: ~500 000 of them for a 10⁸-entry factor, each costly
-// on a virtual machine. Where transparent huge pages are on request
-// ("madvise", Debian's default) asking for them cuts the faults ~100-fold.
-// The allocator stays malloc; only the advice is added.
-
-constexpr size_t kHugePage = size_t{2} << 20;
-constexpr size_t kHugePageAdviceMin = size_t{4} << 20;
-
-void AdviseHugePages(void* p, size_t bytes) {
-  if (p == nullptr || bytes < kHugePageAdviceMin) return;
-  const uintptr_t begin =
-      (reinterpret_cast<uintptr_t>(p) + kHugePage - 1) & ~(kHugePage - 1);
-  const uintptr_t end =
-      (reinterpret_cast<uintptr_t>(p) + bytes) & ~(kHugePage - 1);
-  // Advice only: failure (no THP in the kernel) changes nothing.
-  if (end > begin) {
-    madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-  }
-}
+// time in page faults (huge_pages.h). The allocator stays malloc; only the
+// advice is added.
 
 #if defined(SUITESPARSE_MAIN_VERSION) && SUITESPARSE_MAIN_VERSION < 7
 void* (*previous_malloc)(size_t) = nullptr;

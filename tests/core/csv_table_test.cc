@@ -186,7 +186,7 @@ TEST(CsvTableTest, RawRowEndsAfterTheLastField) {
       "3,\n"
       "4,  \r\n"
       "5,\"\"\n"
-      "\"6\",w \r \n"
+      "\"6\",w \n"
       "7,\"multi\nline\"\n");
   ASSERT_EQ(table.num_rows(), 7);
   EXPECT_EQ(table.RawRow(0), "1,\"x\"  ");
@@ -197,9 +197,8 @@ TEST(CsvTableTest, RawRowEndsAfterTheLastField) {
   EXPECT_EQ(table.Field(3, 1), "");
   EXPECT_EQ(table.RawRow(4), "5,\"\"");
   EXPECT_EQ(table.Field(4, 1), "");
-  // A '\r' that does not end the line is data.
-  EXPECT_EQ(table.RawRow(5), "\"6\",w \r ");
-  EXPECT_EQ(table.Field(5, 1), "w \r");
+  EXPECT_EQ(table.RawRow(5), "\"6\",w ");
+  EXPECT_EQ(table.Field(5, 1), "w");
   EXPECT_EQ(table.RawRow(6), "7,\"multi\nline\"");
 }
 
@@ -263,11 +262,28 @@ TEST(CsvTableTest, WrongFieldCountAfterAMultiLineField) {
             "t.csv:5: expected 2 fields (as in the header), found 1");
 }
 
-TEST(CsvTableTest, EmbeddedNulIsData) {
-  const CsvTable table = ParseOk(std::string("a,b\nx\0y,z\n", 10));
-  ASSERT_EQ(table.num_rows(), 1);
-  EXPECT_EQ(table.Field(0, 0), std::string_view("x\0y", 3));
-  EXPECT_EQ(table.Field(0, 1), "z");
+TEST(CsvTableTest, EmbeddedNulIsRefused) {
+  const Status status = ParseError(std::string("a,b\n1,2\nx\0y,z\n", 14));
+  EXPECT_EQ(status.code(), StatusCode::kInvalidInput);
+  EXPECT_THAT(status.message(), StartsWith("t.csv:3: "));
+  EXPECT_THAT(status.message(), HasSubstr("NUL byte"));
+}
+
+TEST(CsvTableTest, CarriageReturnThatEndsNoLineIsRefused) {
+  // CR-only line endings (classic Mac OS): one long header line.
+  Status status = ParseError("a,b\r1,2\r3,4\r");
+  EXPECT_EQ(status.code(), StatusCode::kInvalidInput);
+  EXPECT_THAT(status.message(), StartsWith("t.csv:1:2: "));
+  EXPECT_THAT(status.message(), HasSubstr("CR-only line endings"));
+  // Inside a data field, and after a quoted field.
+  EXPECT_THAT(ParseError("a,b\n1,x\ry\n").message(), StartsWith("t.csv:2:2: "));
+  EXPECT_THAT(ParseError("a,b\n1,\"x\"\ry\n").message(),
+              StartsWith("t.csv:2:2: "));
+  // Inside quotes a CR is data; before LF or at the end it ends the line.
+  const CsvTable table = ParseOk("a,b\r\n1,\"x\ry\"\r\n2,z\r");
+  ASSERT_EQ(table.num_rows(), 2);
+  EXPECT_EQ(table.Field(0, 1), "x\ry");
+  EXPECT_EQ(table.Field(1, 1), "z");
 }
 
 TEST(CsvTableTest, QuoteInsideUnquotedFieldIsLiteral) {
@@ -512,7 +528,7 @@ TEST_F(CsvTableFileTest, MissingFile) {
 TEST_F(CsvTableFileTest, DirectoryIsNotAFile) {
   Result<CsvTable> table = CsvTable::ReadFile(dir_.string());
   ASSERT_FALSE(table.ok());
-  EXPECT_EQ(table.status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(table.status().code(), StatusCode::kInvalidInput);
   EXPECT_THAT(table.status().message(), StartsWith(dir_.string() + ": "));
 }
 

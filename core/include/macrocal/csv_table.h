@@ -4,7 +4,9 @@
 // Format (RFC 4180 with the usual liberties): the first line is the header;
 // fields are separated by ','; a field may be quoted with '"' (a quote inside
 // a quoted field is written '""'); lines end in "\n" or "\r\n"; a final line
-// without a newline is accepted; blank lines are ignored. Spaces around an
+// without a newline is accepted; blank lines are ignored. A carriage return
+// anywhere else than before a '\n' (CR-only line endings) and a NUL byte are
+// errors, as is a record longer than kMaxLineBytes. Spaces around an
 // unquoted field are trimmed. Every data row must have as many fields as the
 // header, otherwise reading fails naming the line.
 //
@@ -25,9 +27,13 @@ namespace macrocal {
 
 class CsvTable {
  public:
-  // Reads the whole file. Fails (kNotFound / kInvalidInput) for a missing or
-  // unreadable file, an empty file, a file with a header only is fine (zero
-  // rows).
+  // The longest record accepted, in bytes (a line, or the lines a quoted
+  // field with line breaks joins).
+  static constexpr size_t kMaxLineBytes = size_t{1} << 20;
+
+  // Reads the whole file ("-": standard input, input_file.h). Fails
+  // (kNotFound / kInvalidInput) for a missing or unreadable file, an empty
+  // file; a file with a header only is fine (zero rows).
   static Result<CsvTable> ReadFile(const std::string& path);
   // Parses text already in memory; `name` is used in messages in place of a
   // path.
@@ -95,6 +101,7 @@ class CsvTable {
   Status ParseText();
   // Parses the record starting at text_[begin] (on line `line`) into *record.
   Status ParseRecord(size_t begin, int64_t line, Record* record);
+  Status BareCarriageReturn(int64_t line, uint32_t column) const;
   void AppendRow(size_t begin, int64_t line, const Record& record);
   void Widen();
   uint64_t RowBegin(int64_t row) const;

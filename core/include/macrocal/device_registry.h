@@ -2,6 +2,10 @@
 //
 // Indices are assigned in first-seen order, so results are reproducible for a
 // given file. Everything below the I/O layer works with indices.
+//
+// Ids are bytes in, the same bytes out: every reader refuses an id that is
+// empty, not valid UTF-8, or holds a NUL, CR or LF byte (InvalidDeviceId),
+// so an id written to JSON or CSV reads back as the same id.
 #ifndef MACROCAL_DEVICE_REGISTRY_H_
 #define MACROCAL_DEVICE_REGISTRY_H_
 
@@ -12,6 +16,13 @@
 #include <vector>
 
 namespace macrocal {
+
+// Why `id` cannot be a device id ("is empty", "is not valid UTF-8", "holds a
+// NUL byte", ...), or nullptr when it can.
+const char* InvalidDeviceId(std::string_view id);
+// `text` quoted for a message, bytes that are not printable ASCII written as
+// \xNN (at most 64 bytes shown).
+std::string QuotedForMessage(std::string_view text);
 
 class DeviceRegistry {
  public:

@@ -15,6 +15,12 @@
 
 namespace macrocal {
 
+// Readings and known answers must lie within ±kMaxObservationMagnitude:
+// the solver squares them (and their products with weights and gains), and
+// 1e150² = 1e300 still leaves room below the largest double (1.8e308).
+// Readers refuse what lies beyond, with its position.
+constexpr double kMaxObservationMagnitude = 1e150;
+
 struct PairObservations {
   DeviceRegistry devices;
   std::vector<int32_t> source;     // device index, role 0 (e.g. transmitter)

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "macrocal/calibration.h"
@@ -36,8 +37,12 @@ struct ParameterFile {
 };
 
 // Reads and validates a parameter file written by ParametersToJson; every
-// problem names the file and the JSON location.
+// problem names the file and the JSON location ("-": standard input). A
+// device listed twice is an error.
 Result<ParameterFile> ReadParameterFile(const std::string& path);
+// The same from text in memory; `name` stands for the file in messages.
+Result<ParameterFile> ParseParameterFile(std::string_view text,
+                                         const std::string& name);
 // Checks the file's parameters against the model (names, order).
 Status CheckParameterFile(const ParameterFile& file, const Model& model,
                           const std::string& path);

@@ -1,0 +1,42 @@
+// Reading an input file whole: the one way every reader of macrocal gets its
+// bytes (observation tables, parameter files, hold and prior files).
+//
+// The path "-" is standard input. Regular files, pipes, FIFOs and character
+// devices are read; a directory is refused. Every failure is a Status naming
+// the file and the cause (no such file, permission denied, a directory, a
+// NUL byte — binary data, not text —, a line or a file over the limits, out
+// of memory), never an exception.
+//
+// Limits. A line longer than `max_line_bytes` stops the read as soon as it
+// is seen (an endless stream such as /dev/zero or `yes` fails at once, not
+// when memory runs out); so does an input larger than `max_bytes`, by
+// default half of the memory this process may use (physical memory, or the
+// address-space or data limit when one is set, whichever is smaller).
+#ifndef MACROCAL_INPUT_FILE_H_
+#define MACROCAL_INPUT_FILE_H_
+
+#include <cstddef>
+#include <string>
+
+#include "macrocal/status.h"
+
+namespace macrocal {
+
+struct InputLimits {
+  size_t max_line_bytes = 0;  // without the line ending; 0: no limit
+  size_t max_bytes = 0;       // 0: DefaultInputByteLimit()
+};
+
+// How an input path is named in messages: "standard input" for "-".
+std::string InputName(const std::string& path);
+
+// The whole content of `path` (see the header comment).
+Result<std::string> ReadInputFile(const std::string& path,
+                                  const InputLimits& limits = {});
+
+// Half of the memory this process may use, in bytes.
+size_t DefaultInputByteLimit();
+
+}  // namespace macrocal
+
+#endif  // MACROCAL_INPUT_FILE_H_
