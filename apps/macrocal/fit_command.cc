@@ -12,6 +12,7 @@
 #include "constraint_flags.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/calibration.h"
+#include "macrocal/fit_report.h"
 #include "macrocal/parameter_file.h"
 #include "macrocal/repeated_observations.h"
 
@@ -33,99 +34,6 @@ struct FitArgs {
   std::string aggregate = "none";
   ConstraintFlags constraints;
 };
-
-std::string TextReport(const Model& model, const PairObservations& obs,
-                       const CalibrationResult& r) {
-  std::ostringstream out;
-  const auto& specs = model.parameters();
-  const FitStatistics& st = r.statistics;
-  out << "method " << ToString(r.method) << ", model " << model.name() << ", "
-      << obs.size() << " observations, " << obs.devices.size() << " devices\n";
-  for (const std::string& stage : r.stages) out << "  stage: " << stage << "\n";
-  out << "gauge " << ToString(r.gauge_policy) << ":";
-  if (r.gauge.empty()) out << " none needed";
-  out << "\n";
-  for (const ComponentGauge& g : r.gauge) {
-    out << "  component " << g.component << " (" << g.num_devices
-        << " devices): rank " << g.rank << " of " << g.unknowns << " unknowns";
-    if (g.held > 0) out << ", " << g.held << " held";
-    if (g.unidentified > 0) out << ", " << g.unidentified << " unidentified";
-    out << ";";
-    if (g.directions.empty()) out << " no gauge freedom left";
-    for (const auto& d : g.directions) out << " [" << d << "]";
-    if (!g.pinned.empty()) {
-      out << " fixed by";
-      for (const auto& p : g.pinned) out << " " << p;
-    } else if (!g.directions.empty()) {
-      out << " fixed by " << ToString(r.gauge_policy);
-    }
-    for (const auto& d : g.determined) out << "; " << d;
-    out << "\n";
-  }
-  char line[256];
-  std::snprintf(line, sizeof(line),
-                "fit: %lld unknowns, %lld gauge constraints, %lld degrees of "
-                "freedom, RMS residual %.6g %s\n",
-                static_cast<long long>(st.unknowns),
-                static_cast<long long>(st.gauge_constraints),
-                static_cast<long long>(st.degrees_of_freedom), st.rms_residual,
-                model.residual_unit().c_str());
-  out << line;
-  std::snprintf(line, sizeof(line),
-                "chi2 %.6g on %lld degrees of freedom (chi2/dof %.4g)\n",
-                st.chi2, static_cast<long long>(st.degrees_of_freedom),
-                st.reduced_chi2);
-  out << line;
-  if (st.irls_iterations > 0) {
-    std::snprintf(line, sizeof(line),
-                  "robust loss %s: %d reweighting iterations, robust scale "
-                  "%.4g %s, %lld observations down-weighted below 0.5\n",
-                  ToString(r.loss), st.irls_iterations, st.robust_scale,
-                  model.residual_unit().c_str(),
-                  static_cast<long long>(st.downweighted));
-    out << line;
-  }
-  if (!st.backend.empty()) out << "solver: " << st.backend << "\n";
-  if (r.uncertainty.available) {
-    out << "uncertainty: value ± one standard error, " << r.uncertainty.scale
-        << "\n";
-  } else if (!r.uncertainty.skipped_because.empty()) {
-    const std::string& why = r.uncertainty.skipped_because;
-    out << "uncertainty: not computed: " << why
-        << (why.find("limit") != std::string::npos
-                ? " (--uncertainty on forces it)"
-                : "")
-        << "\n";
-  }
-  for (const std::string& note : r.notes) out << "note: " << note << "\n";
-  out << "\ndevice";
-  for (const auto& s : specs) out << "\t" << s.name << " [" << s.unit << "]";
-  out << "\n";
-  for (int32_t d = 0; d < obs.devices.size(); ++d) {
-    out << obs.devices.name(d);
-    for (size_t s = 0; s < specs.size(); ++s) {
-      const int slot = static_cast<int>(s);
-      const ParameterStatus status = r.values.status(d, slot);
-      out << "\t";
-      if (status == ParameterStatus::kUnidentified) {
-        out << "unidentified";
-        continue;
-      }
-      std::snprintf(line, sizeof(line), "%.6g", r.values.value(d, slot));
-      out << line;
-      const double sigma =
-          r.uncertainty.available ? r.uncertainty.Sigma(d, slot) : NAN;
-      if (sigma > 0) {
-        std::snprintf(line, sizeof(line), " ± %.2g", sigma);
-        out << line;
-      }
-      if (status != ParameterStatus::kEstimated)
-        out << " (" << ToString(status) << ")";
-    }
-    out << "\n";
-  }
-  return out.str();
-}
 
 // Four significant digits, for notes.
 std::string Sig(double v) {
@@ -225,7 +133,7 @@ int RunFit(const FitArgs& args) {
   } else if (format == "csv") {
     content = ParametersToCsv(**model, obs, *result);
   } else {
-    content = TextReport(**model, obs, *result);
+    content = FitReportText(**model, obs, *result);
   }
   if (!args.residuals.empty()) {
     // Every input column, then the residual and the robust weight.

@@ -1053,30 +1053,60 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
   }
 
   // Check the declarations: moving along a direction must not change any
-  // prediction. One pass over the rows per direction index.
+  // prediction. Directions of different components have disjoint supports
+  // and every row lies in one component, so one pass over the rows checks
+  // the i-th direction of every component at once.
   if (!all_directions.empty()) {
     const int width = system_.width;
-    std::vector<double> dense(n, 0.0);
+    size_t max_per_component = 0;
+    std::vector<size_t> first_of(components.size() + 1, 0);
+    for (int32_t c : direction_component) ++first_of[c + 1];
+    for (size_t c = 0; c < components.size(); ++c) {
+      max_per_component = std::max(max_per_component, first_of[c + 1]);
+      first_of[c + 1] += first_of[c];
+    }
+    std::vector<int32_t> component_of(n, -1);
     for (size_t i = 0; i < all_directions.size(); ++i) {
-      for (const auto& [u, y] : all_directions[i]) dense[u] = y / norm_[u];
-      double change2 = 0, size2 = 0;
-      for (const auto& [u, y] : all_directions[i]) size2 += y * y;
+      for (const auto& [u, y] : all_directions[i]) {
+        component_of[u] = direction_component[i];
+      }
+    }
+    std::vector<double> change2(all_directions.size(), 0.0);
+    std::vector<double> dense(n, 0.0);
+    for (size_t index = 0; index < max_per_component; ++index) {
+      for (size_t c = 0; c < components.size(); ++c) {
+        if (first_of[c] + index >= first_of[c + 1]) continue;
+        for (const auto& [u, y] : all_directions[first_of[c] + index]) {
+          dense[u] = y / norm_[u];
+        }
+      }
       for (int64_t r = 0; r < system_.num_rows; ++r) {
         double change = 0;
+        int32_t component = -1;
         for (int k = 0; k < width; ++k) {
           const int32_t u = system_.column[r * width + k];
-          if (u >= 0) change += system_.value[r * width + k] * dense[u];
+          if (u < 0) continue;
+          change += system_.value[r * width + k] * dense[u];
+          if (component_of[u] >= 0) component = component_of[u];
+        }
+        if (component < 0 ||
+            first_of[component] + index >= first_of[component + 1]) {
+          continue;
         }
         const double w = system_.weight.empty() ? 1.0 : system_.weight[r];
-        change2 += w * change * change;
+        change2[first_of[component] + index] += w * change * change;
       }
-      for (const auto& [u, y] : all_directions[i]) dense[u] = 0.0;
-      if (std::sqrt(change2) > kGaugeCheckTolerance * std::sqrt(size2)) {
+      std::fill(dense.begin(), dense.end(), 0.0);
+    }
+    for (size_t i = 0; i < all_directions.size(); ++i) {
+      double size2 = 0;
+      for (const auto& [u, y] : all_directions[i]) size2 += y * y;
+      if (std::sqrt(change2[i]) > kGaugeCheckTolerance * std::sqrt(size2)) {
         return Status(StatusCode::kNumerical,
                       "model '" + model_.name() +
                           "' declares a gauge direction that changes its "
                           "predictions (relative change " +
-                          FormatNumber(std::sqrt(change2 / size2)) +
+                          FormatNumber(std::sqrt(change2[i] / size2)) +
                           "); this is a bug in the model plugin");
       }
     }
@@ -1275,21 +1305,23 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
                      unreached_names + (unreached > 5 ? ", ..." : ""));
   }
   if (options_.gauge == GaugePolicy::kSumToZero) {
+    // Per component: the shift along its directions that makes the
+    // deviation from the defaults, projected on each direction, zero.
+    std::vector<double> dense(n, 0.0);  // scratch, zero between uses
     for (size_t c = 0; c < component_directions_.size(); ++c) {
       const auto& dirs = component_directions_[c];
       if (dirs.empty()) continue;
       const int k = static_cast<int>(dirs.size());
-      std::vector<double> delta(n, 0.0);
-      for (int32_t u : component_unknowns_[c]) {
-        if (removal_[u] == Removal::kNone || removal_[u] == Removal::kPinned) {
-          delta[u] = CurrentValue(u) - DefaultValue(u);
-        }
-      }
       Eigen::MatrixXd gram(k, k);
       Eigen::VectorXd rhs(k);
-      std::vector<double> dense(n, 0.0);
       for (int a = 0; a < k; ++a) {
-        rhs(a) = Dot(dirs[a], delta);
+        rhs(a) = 0;
+        for (const auto& [u, x] : dirs[a]) {
+          if (removal_[u] == Removal::kNone ||
+              removal_[u] == Removal::kPinned) {
+            rhs(a) += x * (CurrentValue(u) - DefaultValue(u));
+          }
+        }
         for (const auto& [u, x] : dirs[a]) dense[u] = x;
         for (int b = 0; b < k; ++b) gram(a, b) = Dot(dirs[b], dense);
         for (const auto& [u, x] : dirs[a]) dense[u] = 0.0;
@@ -1347,12 +1379,11 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   }
   st.rms_residual =
       weight_sum > 0 ? std::sqrt(st.weighted_rss / weight_sum) : 0;
-  char timing[160];
-  std::snprintf(timing, sizeof(timing),
-                "; analyse %.3g s, factor %.3g s (%.3g nonzeros), solve %.3g s",
-                solved->analyse_seconds, solved->factor_seconds,
-                solved->factor_nonzeros, solved->solve_seconds);
-  st.backend = solved->backend + timing;
+  st.backend = solved->backend;
+  st.factor_nonzeros = solved->factor_nonzeros;
+  st.analyse_seconds = solved->analyse_seconds;
+  st.factor_seconds = solved->factor_seconds;
+  st.solve_seconds = solved->solve_seconds;
   if (want_uncertainty) {
     StoreUncertainty(solved->covariance, request, device_block, compact, st);
   }

@@ -131,6 +131,7 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
               {"downweighted", st.downweighted},
               {"residual_unit", model.residual_unit()},
               {"backend", st.backend},
+              {"factor_nonzeros", st.factor_nonzeros},
               {"stages", result.stages},
               {"notes", result.notes}};
   if (u.available) {

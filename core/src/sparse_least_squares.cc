@@ -357,8 +357,9 @@ Status ComputeCovariance(const CovarianceRequest& request,
   if (cc->lnz > request.max_factor_nonzeros) {
     char why[160];
     std::snprintf(why, sizeof(why),
-                  "the Cholesky factor has %.3g entries (limit %.3g)", cc->lnz,
-                  request.max_factor_nonzeros);
+                  "the Cholesky factor has %.3g entries (limit %.3g; "
+                  "uncertainty mode on computes them anyway)",
+                  cc->lnz, request.max_factor_nonzeros);
     out->skipped_because = why;
     return Status::Ok();
   }
@@ -590,8 +591,9 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
       cc->lnz > options.covariance->max_factor_nonzeros) {
     char why[160];
     std::snprintf(why, sizeof(why),
-                  "the Cholesky factor has %.3g entries (limit %.3g)", cc->lnz,
-                  options.covariance->max_factor_nonzeros);
+                  "the Cholesky factor has %.3g entries (limit %.3g; "
+                  "uncertainty mode on computes them anyway)",
+                  cc->lnz, options.covariance->max_factor_nonzeros);
     solution.covariance.skipped_because = why;
     with_covariance = false;
   } else if (factor != nullptr && with_covariance && extra > 0) {

@@ -180,7 +180,15 @@ struct FitStatistics {
   int nonlinear_iterations = 0;
   int step_halvings = 0;
   bool nonlinear_converged = false;
+  // The linear solver and ordering of the last solve, e.g. "CHOLMOD
+  // supernodal LLt, ordering AMD", and the size of its Cholesky factor: the
+  // same for the same input. The timings differ run to run: reports that
+  // must be byte-identical (parameter files) leave them out.
   std::string backend;
+  double factor_nonzeros = 0;
+  double analyse_seconds = 0;  // fill-reducing ordering, symbolic analysis
+  double factor_seconds = 0;   // numeric factorisation
+  double solve_seconds = 0;    // triangular solves and refinement
 };
 
 struct CalibrationResult {
