@@ -429,26 +429,53 @@ void StageSolver::AnalyseLocalIdentifiability() {
         nulls.push_back(eig.eigenvectors().col(e));
       }
     }
-    std::vector<std::pair<int, Eigen::VectorXd>> chosen;
-    for (Eigen::VectorXd z : nulls) {
-      for (const auto& [p, zp] : chosen) z -= (z(p) / zp(p)) * zp;
+    if (nulls.empty()) continue;
+    // One parameter to hold per null direction: in order of preference
+    // (those the model marks to hold first, then the later-declared), each
+    // one the null space moves substantially and independently of those
+    // already picked. The null space is then written in the basis that moves
+    // exactly one picked parameter each, so the choice does not depend on
+    // the eigen solver's basis (nor on the data's units).
+    const int k = static_cast<int>(nulls.size());
+    Eigen::MatrixXd basis(size, k);
+    for (int j = 0; j < k; ++j) basis.col(j) = nulls[j];
+    std::vector<int> order(size);
+    for (int p = 0; p < size; ++p) order[p] = size - 1 - p;
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      const auto first = [&](int p) {
+        return specs_[*mapping_.members_begin(members[g][p]) % num_slots_]
+            .hold_first;
+      };
+      return first(a) && !first(b);
+    });
+    double largest_row = 0;
+    for (int p = 0; p < size; ++p) {
+      largest_row = std::max(largest_row, basis.row(p).norm());
+    }
+    std::vector<int> pivots;
+    std::vector<Eigen::VectorXd> accepted;  // orthonormal, in R^k
+    for (int p : order) {
+      if (static_cast<int>(pivots.size()) == k) break;
+      Eigen::VectorXd r = basis.row(p).transpose();
+      for (const Eigen::VectorXd& q : accepted) r -= q.dot(r) * q;
+      if (r.norm() <= 0.1 * largest_row) continue;
+      pivots.push_back(p);
+      accepted.push_back(r / r.norm());
+    }
+    std::sort(pivots.begin(), pivots.end());
+    Eigen::MatrixXd at_pivots(pivots.size(), k);
+    for (size_t i = 0; i < pivots.size(); ++i) {
+      at_pivots.row(static_cast<Eigen::Index>(i)) = basis.row(pivots[i]);
+    }
+    // Columns moving one pivot each (a least-squares inverse when fewer
+    // pivots than directions were found: then the rest is left to the
+    // solver's rank check).
+    const Eigen::MatrixXd directions =
+        basis * at_pivots.completeOrthogonalDecomposition().pseudoInverse();
+    for (size_t j = 0; j < pivots.size(); ++j) {
+      const Eigen::VectorXd z = directions.col(static_cast<Eigen::Index>(j));
       const double zmax = z.cwiseAbs().maxCoeff();
-      if (zmax < 1e-12) continue;
-      // Hold a parameter the direction moves: one the model marks to hold
-      // first if any, else the latest-declared.
-      int pick = -1;
-      bool pick_first = false;
-      for (int p = 0; p < size; ++p) {
-        if (std::abs(z(p)) <= 0.1 * zmax) continue;
-        const int slot = static_cast<int>(
-            *mapping_.members_begin(members[g][p]) % num_slots_);
-        const bool first = specs_[slot].hold_first;
-        if (pick < 0 || first == pick_first || (first && !pick_first)) {
-          pick = p;
-          pick_first = first;
-        }
-      }
-      chosen.emplace_back(pick, z);
+      const int pick = pivots[j];
       const int32_t u = members[g][pick];
       removal_[u] = Removal::kHeld;
       Hold hold{u, {}};
@@ -548,6 +575,7 @@ std::string StageSolver::DescribeNullDirections(
   }
   std::string text;
   const int width = reduced.width;
+  const std::vector<double> norm = ColumnNorms(reduced);
   const size_t shown = std::min<size_t>(dependent.size(), 2);
   for (size_t t = 0; t < shown; ++t) {
     const int32_t j = dependent[t];
@@ -571,7 +599,10 @@ std::string StageSolver::DescribeNullDirections(
     // The direction in parameter terms, largest moves first.
     std::vector<std::pair<double, int32_t>> moves = {{1.0, j}};
     for (int32_t c = 0; c < reduced.num_columns; ++c) {
-      if (remap[c] >= 0 && std::abs(z->x[remap[c]]) > 1e-8) {
+      // Moves too small to change a prediction by 1e-8 of what column j
+      // does are rounding.
+      if (remap[c] >= 0 &&
+          std::abs(z->x[remap[c]]) * norm[c] > 1e-8 * norm[j]) {
         moves.emplace_back(-z->x[remap[c]], c);
       }
     }
@@ -856,6 +887,8 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         continue;
       }
       if (!valid || v.empty()) continue;
+      double original2 = 0;
+      for (const auto& [u, x] : v) original2 += x * x;
       // Correct for held parameters: move along their null directions so
       // the held coordinate stays put.
       IndexedVector iv(std::move(v), &position);
@@ -883,9 +916,11 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         iv.AddScaled(-iv.Dot(prev) / pp, prev);
       }
       v = iv.entries();
+      // What is left of it after the corrections, relative to its size: the
+      // columns' scale (the data's units) must not matter.
       double norm2 = 0;
       for (const auto& [u, x] : v) norm2 += x * x;
-      if (norm2 < 1e-18) continue;
+      if (!(norm2 >= 1e-18 * original2)) continue;
       std::sort(v.begin(), v.end());
       directions.push_back(v);
       names.push_back(g.description);
@@ -1214,16 +1249,21 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       Result<LeastSquaresSolution> next = SolveSparseLeastSquares(reduced);
       if (!next.ok()) return next.status();
       ++irls_iterations;
+      // The step and the solution measured by what they do to the
+      // predictions (each unknown times its column's norm), so the test
+      // does not depend on the units of the data.
       double change = 0, size = 0;
       if (next->dependent.empty()) {
         for (size_t j = 0; j < next->x.size(); ++j) {
-          change = std::max(change, std::abs(next->x[j] - solved->x[j]));
-          size = std::max(size, std::abs(solved->x[j]));
+          const double scale = norm_[expand[j]];
+          change = std::max(change,
+                            std::abs(next->x[j] - solved->x[j]) * scale);
+          size = std::max(size, std::abs(solved->x[j]) * scale);
         }
       }
       solved = std::move(next);
       if (!solved->dependent.empty()) break;
-      if (!warmup && change <= 1e-10 * (1 + size)) {
+      if (!warmup && change <= 1e-10 * size) {
         irls_converged = true;
         break;
       }

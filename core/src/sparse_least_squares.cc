@@ -438,6 +438,50 @@ std::vector<double> ColumnNorms(const SparseRows& rows) {
       norm2[c] += w * a * a;
     }
   }
+  // Squares near the ends of the double range lose the norm (w a² under- or
+  // overflows): those columns are summed again relative to their largest
+  // entry, so the norm is right for data and weights of any scale.
+  constexpr double kSafeLow = 1e-280, kSafeHigh = 1e280;
+  std::vector<double> largest;
+  for (int32_t c = 0; c < rows.num_columns; ++c) {
+    if (norm2[c] < kSafeLow || !(norm2[c] <= kSafeHigh)) {
+      largest.assign(rows.num_columns, 0.0);
+      break;
+    }
+  }
+  if (!largest.empty()) {
+    std::vector<uint8_t> redo(rows.num_columns, 0);
+    for (int32_t c = 0; c < rows.num_columns; ++c) {
+      redo[c] = norm2[c] < kSafeLow || !(norm2[c] <= kSafeHigh);
+    }
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int64_t i = 0; i < rows.num_rows; ++i) {
+        const double root =
+            rows.weight.empty() ? 1.0 : std::sqrt(rows.weight[i]);
+        for (int k = 0; k < rows.width; ++k) {
+          const int32_t c = rows.column[i * rows.width + k];
+          if (c < 0 || !redo[c]) continue;
+          const double a = std::abs(rows.value[i * rows.width + k]) * root;
+          if (pass == 0) {
+            largest[c] = std::max(largest[c], a);
+          } else if (largest[c] > 0) {
+            const double t = a / largest[c];
+            norm2[c] += t * t;
+          }
+        }
+      }
+      if (pass == 0) {
+        for (int32_t c = 0; c < rows.num_columns; ++c) {
+          if (redo[c]) norm2[c] = 0;
+        }
+      }
+    }
+    std::vector<double> norm(rows.num_columns);
+    for (int32_t c = 0; c < rows.num_columns; ++c) {
+      norm[c] = redo[c] ? largest[c] * std::sqrt(norm2[c]) : std::sqrt(norm2[c]);
+    }
+    return norm;
+  }
   for (double& v : norm2) v = std::sqrt(v);
   return norm2;
 }
