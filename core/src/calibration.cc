@@ -15,6 +15,7 @@
 #include "macrocal/parameter_mapping.h"
 #include "macrocal/robust_loss.h"
 #include "macrocal/sparse_least_squares.h"
+#include "result_checks.h"
 
 namespace macrocal {
 namespace {
@@ -211,9 +212,16 @@ class StageSolver {
     SparseVector null_direction;  // in unit-scaled coordinates
   };
   std::vector<Hold> holds_;
-  // Per component: declared directions in x coordinates (after corrections),
-  // for the sum-to-zero shift.
+  // Per component, for the sum-to-zero shift x' = x − V G⁻¹ Bᵀ(x − x₀),
+  // G = BᵀV: the columns of V, the declared directions after the
+  // corrections for held parameters, in x coordinates; and the columns of
+  // B, the declared directions themselves (their coefficients on the
+  // unknowns neither held nor unidentified), the sums that the shift sets
+  // to zero. Each column is divided by its norm in unit-scaled coordinates,
+  // so that G, the shift and the projected covariance are computed among
+  // numbers of one size, whatever the units of the parameters.
   std::vector<std::vector<SparseVector>> component_directions_;
+  std::vector<std::vector<SparseVector>> component_conditions_;
   std::vector<std::vector<int32_t>> component_unknowns_;
   std::vector<int32_t> component_first_device_;  // per stage component
   // [scale-gauge] Per pinned scale direction: its component's devices and
@@ -821,6 +829,7 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
   std::vector<uint8_t> seen(n, 0);
   std::vector<int32_t> position(n, -1);
   component_directions_.assign(components.size(), {});
+  component_conditions_.assign(components.size(), {});
   component_unknowns_.assign(components.size(), {});
   std::vector<SparseVector> all_directions;  // scaled, for the numeric check
   std::vector<int32_t> direction_component;
@@ -839,7 +848,9 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
     }
     bool has_shared = false;
     for (int32_t u : unknowns) has_shared |= mapping_.owner(u) < 0;
-    std::vector<SparseVector> directions;  // scaled coordinates
+    std::vector<SparseVector> directions;           // scaled coordinates
+    std::vector<SparseVector> conditions;           // declared, x coordinates
+    std::vector<SparseVector> declared_directions;  // scaled, for the check
     std::vector<std::string> names;
     std::vector<std::string> determined;
     for (const GaugeDirection& g : declared) {
@@ -867,13 +878,16 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         }
         if (!valid) break;
       }
-      SparseVector v;
+      SparseVector v, condition;
       bool by_prior = false;
       for (int32_t u : touched) {
         if (valid && coefficient[u] != 0.0 &&
             removal_[u] != Removal::kUnidentified) {
           v.emplace_back(u, coefficient[u] * norm_[u]);
           by_prior |= has_prior_[u] != 0;
+          if (removal_[u] != Removal::kHeld) {
+            condition.emplace_back(u, coefficient[u]);
+          }
         }
         coefficient[u] = 0.0;
         seen[u] = 1;
@@ -887,6 +901,10 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         continue;
       }
       if (!valid || v.empty()) continue;
+      // The declaration itself is what the check below verifies (the
+      // corrections for held parameters use null directions that are only
+      // null to the rank tolerance).
+      declared_directions.push_back(v);
       double original2 = 0;
       for (const auto& [u, x] : v) original2 += x * x;
       // Correct for held parameters: move along their null directions so
@@ -920,9 +938,10 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
       // columns' scale (the data's units) must not matter.
       double norm2 = 0;
       for (const auto& [u, x] : v) norm2 += x * x;
-      if (!(norm2 >= 1e-18 * original2)) continue;
+      if (!(norm2 >= 1e-20 * original2)) continue;
       std::sort(v.begin(), v.end());
       directions.push_back(v);
+      conditions.push_back(std::move(condition));
       names.push_back(g.description);
     }
     for (int32_t u : unknowns) seen[u] = 0;
@@ -933,6 +952,10 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
       for (int s = 0; s < num_slots_ && g.scale; ++s) {
         has_scale |= g.coefficients[s] != 0.0;
       }
+    }
+    for (SparseVector& v : declared_directions) {
+      all_directions.push_back(std::move(v));
+      direction_component.push_back(static_cast<int32_t>(c));
     }
     if (directions.empty() && !has_scale) {
       const bool informative = std::any_of(
@@ -945,11 +968,6 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
       cg.determined = std::move(determined);
       gauge->push_back(std::move(cg));
       continue;
-    }
-
-    for (const SparseVector& v : directions) {
-      all_directions.push_back(v);
-      direction_component.push_back(static_cast<int32_t>(c));
     }
 
     // Reference device: the given one if it is in this component, otherwise
@@ -972,7 +990,10 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
           }
         }
         const int64_t deg = graph.degree(d, 0) + graph.degree(d, 1);
-        if (clean && deg > best) {
+        // Ties go to the smallest id (independent of the row order).
+        if (clean && (deg > best ||
+                      (deg == best && reference >= 0 &&
+                       obs_.devices.name(d) < obs_.devices.name(reference)))) {
           best = deg;
           reference = d;
         }
@@ -1058,11 +1079,23 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         break;
       }
     }
-    // Directions in x coordinates for the sum-to-zero shift.
-    for (const SparseVector& v : directions) {
-      SparseVector x;
-      for (const auto& [u, y] : v) x.emplace_back(u, y / norm_[u]);
+    // V and B for the sum-to-zero shift (see their declaration).
+    for (size_t i = 0; i < directions.size(); ++i) {
+      double y2 = 0, w2 = 0;
+      for (const auto& [u, y] : directions[i]) y2 += y * y;
+      for (const auto& [u, w] : conditions[i]) {
+        w2 += (w / norm_[u]) * (w / norm_[u]);
+      }
+      const double y_norm = std::sqrt(y2), w_norm = std::sqrt(w2);
+      SparseVector x, b;
+      for (const auto& [u, y] : directions[i]) {
+        x.emplace_back(u, (y / norm_[u]) / y_norm);
+      }
+      if (w_norm > 0) {
+        for (const auto& [u, w] : conditions[i]) b.emplace_back(u, w / w_norm);
+      }
       component_directions_[c].push_back(std::move(x));
+      component_conditions_[c].push_back(std::move(b));
     }
     gauge->push_back(std::move(cg));
   }
@@ -1256,8 +1289,8 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       if (next->dependent.empty()) {
         for (size_t j = 0; j < next->x.size(); ++j) {
           const double scale = norm_[expand[j]];
-          change = std::max(change,
-                            std::abs(next->x[j] - solved->x[j]) * scale);
+          change =
+              std::max(change, std::abs(next->x[j] - solved->x[j]) * scale);
           size = std::max(size, std::abs(solved->x[j]) * scale);
         }
       }
@@ -1350,23 +1383,24 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
     std::vector<double> dense(n, 0.0);  // scratch, zero between uses
     for (size_t c = 0; c < component_directions_.size(); ++c) {
       const auto& dirs = component_directions_[c];
+      const auto& conds = component_conditions_[c];
       if (dirs.empty()) continue;
       const int k = static_cast<int>(dirs.size());
-      Eigen::MatrixXd gram(k, k);
-      Eigen::VectorXd rhs(k);
+      Eigen::MatrixXd gram(k, k);  // G = BᵀV
+      Eigen::VectorXd rhs(k);      // Bᵀ(x − x₀)
       for (int a = 0; a < k; ++a) {
         rhs(a) = 0;
-        for (const auto& [u, x] : dirs[a]) {
-          if (removal_[u] == Removal::kNone ||
-              removal_[u] == Removal::kPinned) {
-            rhs(a) += x * (CurrentValue(u) - DefaultValue(u));
-          }
+        for (const auto& [u, b] : conds[a]) {
+          rhs(a) += b * (CurrentValue(u) - DefaultValue(u));
         }
-        for (const auto& [u, x] : dirs[a]) dense[u] = x;
-        for (int b = 0; b < k; ++b) gram(a, b) = Dot(dirs[b], dense);
-        for (const auto& [u, x] : dirs[a]) dense[u] = 0.0;
       }
-      const Eigen::VectorXd shift = gram.ldlt().solve(rhs);
+      for (int b = 0; b < k; ++b) {
+        for (const auto& [u, x] : dirs[b]) dense[u] = x;
+        for (int a = 0; a < k; ++a) gram(a, b) = Dot(conds[a], dense);
+        for (const auto& [u, x] : dirs[b]) dense[u] = 0.0;
+      }
+      const Eigen::VectorXd shift =
+          gram.completeOrthogonalDecomposition().solve(rhs);
       for (int a = 0; a < k; ++a) {
         for (const auto& [u, x] : dirs[a]) {
           if (removal_[u] == Removal::kHeld ||
@@ -1473,11 +1507,11 @@ CovarianceRequest StageSolver::UncertaintyRequest(
     }
   }
   if (options_.gauge == GaugePolicy::kSumToZero) {
-    for (const auto& dirs : component_directions_) {
-      for (size_t a = 0; a < dirs.size(); ++a) {
+    for (const auto& conds : component_conditions_) {
+      for (size_t a = 0; a < conds.size(); ++a) {
         if (request.products.size() <= a) request.products.emplace_back();
-        for (const auto& [u, x] : dirs[a]) {
-          if (compact[u] >= 0) request.products[a].emplace_back(compact[u], x);
+        for (const auto& [u, b] : conds[a]) {
+          if (compact[u] >= 0) request.products[a].emplace_back(compact[u], b);
         }
       }
     }
@@ -1511,10 +1545,9 @@ CovarianceRequest StageSolver::UncertaintyRequest(
 
 // The covariance of the reported values. Reference gauge: s²·C on the
 // estimated unknowns, zero for pinned ones. Sum-to-zero: the reported
-// values are x − V G⁻¹ Wᵀ x (V: the component's directions over the
-// unknowns it shifts, W: over the estimated ones, G = VᵀV as in the shift),
-// whose covariance is s²·(C − V G⁻¹ Yᵀ − Y G⁻¹ Vᵀ + V G⁻¹ WᵀY G⁻¹ Vᵀ) with
-// Y = C W, entry by entry for the pairs reported.
+// values are P x + const with P = I − V G⁻¹ Bᵀ (V, B and G = BᵀV as in the
+// shift), whose covariance is s²·P C Pᵀ = s²·(C − V G⁻¹ Yᵀ − Y G⁻ᵀ Vᵀ +
+// V G⁻¹ BᵀY G⁻ᵀ Vᵀ) with Y = C B, entry by entry for the pairs reported.
 void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
                                    const CovarianceRequest& request,
                                    const std::vector<int32_t>& device_block,
@@ -1565,22 +1598,22 @@ void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
       for (int32_t u : component_unknowns_[c]) {
         component_of[u] = static_cast<int32_t>(c);
       }
+      const auto& conds = component_conditions_[c];
       for (int a = 0; a < k; ++a) {
         for (const auto& [u, x] : dirs[a]) direction[a][u] = x;
       }
+      // G = BᵀV and H = BᵀCB (B: the conditions; C·B: the products).
       Eigen::MatrixXd gram(k, k), w_y = Eigen::MatrixXd::Zero(k, k);
       for (int a = 0; a < k; ++a) {
-        for (int b = 0; b < k; ++b) gram(a, b) = Dot(dirs[b], direction[a]);
-      }
-      for (int32_t u : component_unknowns_[c]) {
-        if (compact[u] < 0) continue;
-        for (int a = 0; a < k; ++a) {
+        for (int b = 0; b < k; ++b) gram(a, b) = Dot(conds[a], direction[b]);
+        for (const auto& [u, w] : conds[a]) {
+          if (compact[u] < 0) continue;
           for (int b = 0; b < k; ++b) {
-            w_y(a, b) += direction[a][u] * cofactor.product[b][compact[u]];
+            w_y(a, b) += w * cofactor.product[b][compact[u]];
           }
         }
       }
-      g_inverse[c] = gram.inverse();
+      g_inverse[c] = gram.completeOrthogonalDecomposition().pseudoInverse();
       wty[c] = w_y;
     }
   }
@@ -1612,9 +1645,10 @@ void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
         yu(a) = compact[u] >= 0 ? cofactor.product[a][compact[u]] : 0.0;
         yv(a) = compact[v] >= 0 ? cofactor.product[a][compact[v]] : 0.0;
       }
+      // (P C Pᵀ)_uv with P = I − V G⁻¹ Bᵀ.
       const Eigen::MatrixXd& gi = g_inverse[comp];
-      c +=
-          -vu.dot(gi * yv) - yu.dot(gi * vv) + vu.dot(gi * wty[comp] * gi * vv);
+      c += -vu.dot(gi * yv) - yu.dot(gi.transpose() * vv) +
+           vu.dot(gi * wty[comp] * gi.transpose() * vv);
     }
     return s2 * c;
   };
@@ -1730,7 +1764,13 @@ int32_t MostObserved(const PairObservations& obs, int role,
   int32_t best = -1;
   for (int32_t d = 0; d < obs.devices.size(); ++d) {
     if (!among.empty() && !among[d]) continue;
-    if (count[d] > 0 && (best < 0 || count[d] > count[best])) best = d;
+    // Ties go to the smallest id, so the choice does not depend on the
+    // order of the rows.
+    if (count[d] > 0 && (best < 0 || count[d] > count[best] ||
+                         (count[d] == count[best] &&
+                          obs.devices.name(d) < obs.devices.name(best)))) {
+      best = d;
+    }
   }
   return best;
 }
@@ -1747,7 +1787,13 @@ void FinishResiduals(const PairObservations& obs, const DesignRows& rows,
     result->robust_weight.assign(obs.size(), nan);
   if (rows.target.empty()) return;
   const ParameterValues& v = result->values;
-  double sum = 0, weight_sum = 0;
+  // The RMS residual uses the weights relative to the largest, so that
+  // weights of any scale give the same (representable) value.
+  double largest_weight = 1;
+  if (!obs.weight.empty()) {
+    largest_weight = *std::max_element(obs.weight.begin(), obs.weight.end());
+  }
+  double sum = 0, relative_sum = 0, relative_weights = 0;
   int64_t count = 0;
   for (int64_t i = 0; i < obs.size(); ++i) {
     double prediction = rows.offset[i];
@@ -1763,11 +1809,13 @@ void FinishResiduals(const PairObservations& obs, const DesignRows& rows,
     result->residual[i] = r;
     const double w = obs.weight_of(i);
     sum += w * r * r;
-    weight_sum += w;
+    relative_sum += (w / largest_weight) * r * r;
+    relative_weights += w / largest_weight;
     ++count;
   }
   FitStatistics& st = result->statistics;
-  st.rms_residual = weight_sum > 0 ? std::sqrt(sum / weight_sum) : 0.0;
+  st.rms_residual =
+      relative_weights > 0 ? std::sqrt(relative_sum / relative_weights) : 0.0;
   if (result->method == Method::kNone) {
     st.observations = count;
     st.degrees_of_freedom = count;
@@ -2098,6 +2146,7 @@ ParameterValues DefaultValues(const Model& model, int32_t num_devices) {
 Result<CalibrationResult> Calibrate(const Model& model,
                                     const PairObservations& observations,
                                     const CalibrationOptions& options) {
+  if (Status s = options.Validate(); !s.ok()) return s;
   CalibrationResult result;
   result.method = options.method;
   result.gauge_policy = options.gauge;
@@ -2306,6 +2355,10 @@ Result<CalibrationResult> Calibrate(const Model& model,
     }
   }
   FinishResiduals(observations, rows, &result);
+  if (Status s = CheckFiniteResult(model, observations, result); !s.ok()) {
+    return s;
+  }
+  AddPlausibilityNotes(model, observations, &result);
   return result;
 }
 

@@ -478,7 +478,8 @@ std::vector<double> ColumnNorms(const SparseRows& rows) {
     }
     std::vector<double> norm(rows.num_columns);
     for (int32_t c = 0; c < rows.num_columns; ++c) {
-      norm[c] = redo[c] ? largest[c] * std::sqrt(norm2[c]) : std::sqrt(norm2[c]);
+      norm[c] =
+          redo[c] ? largest[c] * std::sqrt(norm2[c]) : std::sqrt(norm2[c]);
     }
     return norm;
   }
@@ -505,10 +506,19 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   const std::vector<double> norm = ColumnNorms(rows);
   std::vector<double> scale(n);
   for (Index j = 0; j < n; ++j) {
-    if (!(norm[j] > 0) || !std::isfinite(norm[j])) {
+    if (!std::isfinite(norm[j])) {
       return Status(StatusCode::kNumerical,
-                    "internal: column " + std::to_string(j) +
-                        " of the least-squares system has no information");
+                    "the least-squares system has coefficients or weights "
+                    "that are not finite numbers (unknown " +
+                        std::to_string(j) +
+                        "): the data span a range the solver cannot "
+                        "represent");
+    }
+    if (!(norm[j] > 0)) {
+      return Status(StatusCode::kNumerical,
+                    "internal: unknown " + std::to_string(j) +
+                        " of the least-squares system appears in no "
+                        "observation (the caller must remove it)");
     }
     scale[j] = 1.0 / norm[j];
   }

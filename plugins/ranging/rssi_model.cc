@@ -1,6 +1,7 @@
 #include "ranging/rssi_model.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 
@@ -225,6 +226,50 @@ std::vector<double> RssiModel::Calibrate(const PairObservations& obs,
     }
   }
   return out;
+}
+
+}  // namespace macrocal::ranging
+
+namespace macrocal::ranging {
+
+std::vector<std::string> RssiModel::PlausibilityNotes(
+    const PairObservations& observations, const ParameterValues& values) const {
+  // Measured path-loss exponents lie between about 1.5 (corridors) and 6
+  // (obstructed buildings); free space is 2. Below 0 received power would
+  // grow with distance.
+  constexpr double kHighest = 10;
+  int64_t negative = 0, high = 0;
+  std::string example;
+  for (int32_t d = 0; d < observations.devices.size(); ++d) {
+    if (!values.usable(d, kExponent) ||
+        values.status(d, kExponent) == ParameterStatus::kDefault) {
+      continue;
+    }
+    const double eta = values.value(d, kExponent);
+    if (eta <= 0 || eta > kHighest) {
+      (eta <= 0 ? negative : high) += 1;
+      if (example.empty()) {
+        char buffer[64];
+        std::snprintf(buffer, sizeof(buffer), "%.4g", eta);
+        example = buffer;
+      }
+    }
+    if (options_.exponent == ExponentMode::kGlobal) break;  // one value
+  }
+  std::vector<std::string> notes;
+  if (negative + high > 0) {
+    notes.push_back(
+        "the fit looks implausible: the path-loss exponent is " + example +
+        (negative > 0 ? ", so the received power would grow with distance"
+                      : ", far above the 1.5-6 measured in buildings") +
+        (negative + high > 1
+             ? " (" + std::to_string(negative + high) + " receivers)"
+             : std::string()) +
+        "; check that `" + options_.value_column +
+        "` holds received signal strengths in dBm and `truth` distances in "
+        "metres (this looks like another kind of data)");
+  }
+  return notes;
 }
 
 }  // namespace macrocal::ranging

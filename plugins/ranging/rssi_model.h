@@ -102,6 +102,9 @@ class RssiModel : public Model {
   }
   // The fit is to the RSSI: residuals (predicted − measured) are in dB.
   std::string residual_unit() const override { return "dB"; }
+  std::vector<std::string> PlausibilityNotes(
+      const PairObservations& observations,
+      const ParameterValues& values) const override;
 
   // The uncalibrated transmit power at 1 m, dBm.
   double default_tx_power() const { return specs_[kTxPower].default_value; }

@@ -1,6 +1,7 @@
 #include "ranging/tof_model.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 namespace macrocal::ranging {
@@ -102,6 +103,38 @@ std::vector<double> TofModel::Calibrate(const PairObservations& obs,
              (v.value(t, kTxGain) + v.value(r, kRxGain)) * obs.value[i];
   }
   return out;
+}
+
+}  // namespace macrocal::ranging
+
+namespace macrocal::ranging {
+
+std::vector<std::string> TofModel::PlausibilityNotes(
+    const PairObservations& observations, const ParameterValues& values) const {
+  // The calibrated distance of a pair grows with its reading at the rate
+  // G_T + G_R: a pair where it is ≤ 0 would turn longer readings into
+  // shorter distances.
+  int64_t pairs = 0;
+  std::string example;
+  for (int64_t i = 0; i < observations.size(); ++i) {
+    const int32_t t = observations.source[i], r = observations.target[i];
+    if (!values.usable(t, kTxGain) || !values.usable(r, kRxGain)) continue;
+    const double slope = values.value(t, kTxGain) + values.value(r, kRxGain);
+    if (slope > 0) continue;
+    if (++pairs == 1) {
+      char buffer[32];
+      std::snprintf(buffer, sizeof(buffer), "%.4g", slope);
+      example = observations.devices.name(t) + " -> " +
+                observations.devices.name(r) + ": " + buffer;
+    }
+  }
+  if (pairs == 0) return {};
+  return {"the fit looks implausible: " + std::to_string(pairs) +
+          " observation(s) have a total gain tx_gain + rx_gain ≤ 0 (first " +
+          example +
+          "), so a longer reading would give a shorter distance; the data may "
+          "not determine the gains (check the readings and truth, or hold "
+          "the gains)"};
 }
 
 }  // namespace macrocal::ranging

@@ -68,6 +68,9 @@ class TofModel : public Model {
   std::vector<double> Calibrate(const PairObservations& observations,
                                 const ParameterValues& values) const override;
   std::string calibrated_unit() const override { return options_.unit; }
+  std::vector<std::string> PlausibilityNotes(
+      const PairObservations& observations,
+      const ParameterValues& values) const override;
 
  private:
   TofOptions options_;

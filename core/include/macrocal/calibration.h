@@ -112,6 +112,13 @@ struct CalibrationOptions {
   std::vector<HeldParameter> hold;
   std::vector<ParameterPrior> priors;
   int max_nonlinear_iterations = 100;  // Gauss–Newton, nonlinear models
+
+  // kInvalidArgument naming the first option that cannot be used: a tuning
+  // constant that is not a finite number ≥ 0, iteration limits below 1, a
+  // held value or prior mean beyond ±kMaxObservationMagnitude, a prior σ
+  // that is not positive and finite or so small that 1/σ² overflows (such a
+  // prior is a hold). Calibrate calls it before anything else.
+  Status Validate() const;
 };
 
 // The uncertainty of the estimated parameters in the gauge in force:

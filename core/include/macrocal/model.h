@@ -148,6 +148,17 @@ class Model {
     (void)values;
   }
 
+  // Notes for a fit whose values look physically wrong (e.g. a path-loss
+  // exponent of the wrong sign): what looks wrong and what to check. The
+  // core adds them to the fit's notes. Default: none.
+  virtual std::vector<std::string> PlausibilityNotes(
+      const PairObservations& observations,
+      const ParameterValues& values) const {
+    (void)observations;
+    (void)values;
+    return {};
+  }
+
   int num_parameters() const { return static_cast<int>(parameters().size()); }
   int SlotIndex(const std::string& parameter_name) const;
 };

@@ -87,8 +87,8 @@ TEST(RssiUtahOffice, Channel11TableOfDocs) {
   EXPECT_NEAR(rss.mean.heldout.rmse, 6.777, 0.005);
   EXPECT_NEAR(rss.joint.heldout.rmse, 6.532, 0.005);
   // Iterative: the global η held at 2 in its first stage.
-  EXPECT_NEAR(rss.iterative.train.rmse, 11.15, 0.01);
-  EXPECT_NEAR(rss.iterative.heldout.rmse, 12.45, 0.01);
+  EXPECT_NEAR(rss.iterative.train.rmse, 10.49, 0.01);
+  EXPECT_NEAR(rss.iterative.heldout.rmse, 12.47, 0.01);
   // Relative error of the distance estimate.
   const Figures dist = Compare(11, /*rss=*/false, /*swap=*/false);
   EXPECT_NEAR(dist.none.train.avg_rel_error, 8.726, 0.001);
