@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -12,6 +13,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "macrocal/signal_cleanup.h"
 
 namespace macrocal {
 namespace {
@@ -239,6 +242,129 @@ TEST_F(AtomicFileWriterTest, WriteFileAtomically) {
   const Status status = WriteFileAtomically(Path("nope") + "/x.csv", "x");
   EXPECT_EQ(status.code(), StatusCode::kIoError);
   EXPECT_THAT(status.message(), HasSubstr(Path("nope")));
+}
+
+TEST_F(AtomicFileWriterTest, WritesTheFileASymbolicLinkPointsTo) {
+  ASSERT_TRUE(WriteFileAtomically(Path("target.csv"), "old\n").ok());
+  std::filesystem::create_symlink("target.csv", dir_ / "link.csv");
+  const Status status = WriteFileAtomically(Path("link.csv"), "new\n");
+  ASSERT_TRUE(status.ok()) << status.message();
+  EXPECT_TRUE(std::filesystem::is_symlink(dir_ / "link.csv"));
+  EXPECT_EQ(Contents(Path("target.csv")), "new\n");
+  EXPECT_THAT(Listing(), ::testing::ElementsAre("link.csv", "target.csv"));
+}
+
+TEST_F(AtomicFileWriterTest, TheTemporaryGoesBesideTheLinkTarget) {
+  std::filesystem::create_directory(dir_ / "sub");
+  ASSERT_TRUE(WriteFileAtomically(Path("target.csv"), "old\n").ok());
+  std::filesystem::create_symlink("../target.csv", dir_ / "sub" / "link.csv");
+  std::filesystem::create_symlink(dir_ / "sub" / "link.csv",
+                                  dir_ / "sub" / "chain.csv");
+  AtomicFileWriter writer(Path("sub/chain.csv"));
+  ASSERT_TRUE(writer.status().ok()) << writer.status().message();
+  writer.stream() << "new\n";
+  writer.stream().flush();
+  const std::vector<std::string> names = Listing();
+  ASSERT_EQ(names.size(), 3u);
+  EXPECT_THAT(names[0], StartsWith(".target.csv.tmp."));
+  ASSERT_TRUE(writer.Commit().ok());
+  EXPECT_EQ(Contents(Path("target.csv")), "new\n");
+  EXPECT_TRUE(std::filesystem::is_symlink(dir_ / "sub" / "link.csv"));
+  EXPECT_TRUE(std::filesystem::is_symlink(dir_ / "sub" / "chain.csv"));
+  EXPECT_THAT(Listing(), ::testing::ElementsAre("sub", "target.csv"));
+}
+
+TEST_F(AtomicFileWriterTest, ADanglingLinkCreatesItsTarget) {
+  std::filesystem::create_symlink("made.csv", dir_ / "dangling.csv");
+  ASSERT_TRUE(WriteFileAtomically(Path("dangling.csv"), "x\n").ok());
+  EXPECT_TRUE(std::filesystem::is_symlink(dir_ / "dangling.csv"));
+  EXPECT_EQ(Contents(Path("made.csv")), "x\n");
+
+  std::filesystem::create_symlink("no_dir/f.csv", dir_ / "nowhere.csv");
+  const Status status = WriteFileAtomically(Path("nowhere.csv"), "x");
+  EXPECT_EQ(status.code(), StatusCode::kIoError);
+  EXPECT_THAT(status.message(),
+              StartsWith(Path("nowhere.csv") + " (a symbolic link to '" +
+                         Path("no_dir/f.csv") +
+                         "'): cannot write: the "
+                         "directory"));
+}
+
+TEST_F(AtomicFileWriterTest, ALinkLoopIsAnError) {
+  std::filesystem::create_symlink("b", dir_ / "a");
+  std::filesystem::create_symlink("a", dir_ / "b");
+  const Status status = WriteFileAtomically(Path("a"), "x");
+  EXPECT_EQ(status.code(), StatusCode::kIoError);
+  EXPECT_EQ(status.message(),
+            Path("a") + ": too many levels of symbolic links; cannot write it");
+  EXPECT_THAT(Listing(), ::testing::ElementsAre("a", "b"));
+}
+
+// A PID that ran and has ended.
+pid_t DeadPid() {
+  const pid_t pid = ::fork();
+  if (pid == 0) ::_exit(0);
+  ::waitpid(pid, nullptr, 0);
+  return pid;
+}
+
+TEST_F(AtomicFileWriterTest, RemovesStaleTemporariesOfEndedProcesses) {
+  const std::string dead = std::to_string(DeadPid());
+  const std::string self = std::to_string(::getpid());
+  const std::vector<std::string> stale = {".out.csv.tmp." + dead + ".0",
+                                          ".out.csv.tmp.999999999.17"};
+  const std::vector<std::string> kept = {
+      ".out.csv.tmp.1.0",                 // PID 1 runs
+      ".out.csv.tmp." + self + ".1000",   // this process: maybe in use
+      ".other.csv.tmp." + dead + ".0",    // another destination
+      ".out.csv.tmp." + dead + ".0.bak",  // not a temporary's name
+      ".out.csv.tmp.x" + dead + ".0",     // not a PID
+      ".out.csv.tmp.0.0",                 // PID 0 is no process
+      ".out.csv.tmp.99999999999999.0",    // beyond any pid_t
+      "out.csv.tmp." + dead + ".0"};      // not hidden
+  for (const auto& name : stale) std::ofstream(Path(name)) << "stale";
+  for (const auto& name : kept) std::ofstream(Path(name)) << "kept";
+  // A directory of that name is not a file this program wrote.
+  const std::string dir_name = ".out.csv.tmp." + dead + ".1";
+  std::filesystem::create_directory(dir_ / dir_name);
+
+  ASSERT_TRUE(WriteFileAtomically(Path("out.csv"), "new\n").ok());
+  std::vector<std::string> expected = kept;
+  expected.push_back(dir_name);
+  expected.push_back("out.csv");
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(Listing(), expected);
+  EXPECT_EQ(Contents(Path("out.csv")), "new\n");
+}
+
+TEST_F(AtomicFileWriterTest, StaleTemporariesBesideALinkTarget) {
+  const std::string dead = std::to_string(DeadPid());
+  std::filesystem::create_directory(dir_ / "sub");
+  std::filesystem::create_symlink("../target.csv", dir_ / "sub" / "link.csv");
+  std::ofstream(Path(".target.csv.tmp." + dead + ".0")) << "stale";
+  ASSERT_TRUE(WriteFileAtomically(Path("sub/link.csv"), "x").ok());
+  EXPECT_THAT(Listing(), ::testing::ElementsAre("sub", "target.csv"));
+}
+
+TEST_F(AtomicFileWriterTest, TheTemporaryIsRegisteredWhileItExists) {
+  const int before = RegisteredTempFiles();
+  {
+    AtomicFileWriter writer(Path("out.csv"));
+    EXPECT_EQ(RegisteredTempFiles(), before + 1);
+    ASSERT_TRUE(writer.Commit().ok());
+    EXPECT_EQ(RegisteredTempFiles(), before);
+  }
+  {
+    AtomicFileWriter writer(Path("out.csv"));
+    EXPECT_EQ(RegisteredTempFiles(), before + 1);
+  }
+  EXPECT_EQ(RegisteredTempFiles(), before);
+  {
+    AtomicFileWriter writer("-");
+    AtomicFileWriter device("/dev/null");
+    AtomicFileWriter failed(Path("no_dir/out.csv"));
+    EXPECT_EQ(RegisteredTempFiles(), before);
+  }
 }
 
 }  // namespace

@@ -7,6 +7,18 @@
 // (written directly, nothing to roll back); so is an existing destination
 // that is not a regular file, such as /dev/null or a FIFO, which a rename
 // would replace.
+//
+// A destination that is a symbolic link is followed (link by link, as far as
+// it goes): the temporary is created beside the file the link points to and
+// renamed onto that file, so the link stays a link. A dangling link creates
+// the file it names.
+//
+// The temporary is named ".NAME.tmp.PID.N" (NAME the destination's file
+// name, PID this process, N a counter). It is registered with the signal
+// handler of signal_cleanup.h, which removes it on SIGINT, SIGTERM or SIGHUP.
+// A process killed outright (SIGKILL) leaves its temporary behind: every
+// writer first removes the files ".NAME.tmp.PID.N" beside its destination
+// whose PID is no longer a running process (kill(PID, 0) fails with ESRCH).
 #ifndef MACROCAL_ATOMIC_FILE_H_
 #define MACROCAL_ATOMIC_FILE_H_
 
@@ -34,13 +46,17 @@ class AtomicFileWriter {
   Status Commit();
 
  private:
+  void OpenDirect();
+
   std::string path_;
+  std::string target_path_;  // path_ with its symbolic links followed
   std::string temp_path_;
   std::ofstream file_;
   bool to_stdout_ = false;
   bool direct_ = false;       // a device or FIFO (e.g. /dev/null): no rename
   bool temp_exists_ = false;  // temp_path_ is on disk and ours to remove
   bool committed_ = false;
+  int temp_slot_ = -1;  // RegisterTempFile's slot, -1: none
   Status status_;
 };
 
