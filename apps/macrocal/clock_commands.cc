@@ -6,6 +6,7 @@
 #include "clock/clock_comparison.h"
 #include "clock/clock_report.h"
 #include "macrocal/atomic_file.h"
+#include "macrocal/output_paths.h"
 
 namespace macrocal::cli {
 namespace {
@@ -39,6 +40,11 @@ Result<clock::ClockFitOptions> FitOptions(const ClockRunArgs& args) {
   return o;
 }
 
+// The one input and the one output of fit and compare.
+Status CheckPaths(const ClockRunArgs& args) {
+  return CheckOutputPaths({{"input", args.input}}, {{"-o", args.output}});
+}
+
 std::string Dump(const nlohmann::ordered_json& j) {
   return j.dump(2, ' ', false,
                 nlohmann::ordered_json::error_handler_t::replace) +
@@ -49,6 +55,7 @@ std::string Dump(const nlohmann::ordered_json& j) {
 
 int RunClockFit(const ClockRunArgs& args) {
   const char* cmd = "fit";
+  if (Status s = CheckPaths(args); !s.ok()) return Fail(cmd, s);
   Result<clock::ClockFitOptions> fo = FitOptions(args);
   if (!fo.ok()) return Fail(cmd, fo.status());
   const std::string strategy =
@@ -82,6 +89,7 @@ int RunClockFit(const ClockRunArgs& args) {
 
 int RunClockCompare(const ClockRunArgs& args) {
   const char* cmd = "compare";
+  if (Status s = CheckPaths(args); !s.ok()) return Fail(cmd, s);
   Result<clock::ClockFitOptions> fo = FitOptions(args);
   if (!fo.ok()) return Fail(cmd, fo.status());
   clock::ClockComparisonOptions co;
@@ -117,6 +125,11 @@ int RunClockCompare(const ClockRunArgs& args) {
 
 int RunClockSimulate(const clock::ClockSimulationOptions& options,
                      const std::string& output, const std::string& truth) {
+  if (Status s =
+          CheckOutputPaths({}, {{"-o", output}, {"--truth-params", truth}});
+      !s.ok()) {
+    return Fail("simulate", s);
+  }
   Result<clock::ClockSimulation> sim = clock::SimulateClocks(options);
   if (!sim.ok()) return Fail("simulate", sim.status());
   if (!truth.empty()) {

@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/comparison.h"
+#include "macrocal/output_paths.h"
 #include "macrocal/repeated_observations.h"
 
 namespace macrocal::cli {
@@ -53,6 +54,11 @@ std::string Num(double v) {
 
 int RunCompare(const CompareArgs& args) {
   const char* cmd = "compare";
+  if (Status s =
+          CheckOutputPaths({{"input", args.input}}, {{"-o", args.output}});
+      !s.ok()) {
+    return Fail(cmd, s);
+  }
   Result<nlohmann::json> options = args.model.ToJson();
   if (!options.ok()) return Fail(cmd, options.status());
   if (args.model.model == "clock") {  // receptions, held-out broadcasts

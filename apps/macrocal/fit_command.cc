@@ -12,6 +12,7 @@
 #include "constraint_flags.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/calibration.h"
+#include "macrocal/output_paths.h"
 #include "macrocal/parameter_file.h"
 #include "macrocal/repeated_observations.h"
 
@@ -136,6 +137,16 @@ std::string Sig(double v) {
 
 int RunFit(const FitArgs& args) {
   const char* cmd = "fit";
+  const ConstraintFlags& flags = args.constraints;
+  if (Status s = CheckOutputPaths(
+          {{"input", args.input},
+           {"--hold-file", flags.hold_file},
+           {"--prior-file", flags.prior_file},
+           {"--anchors", flags.anchors}},
+          {{"-o", args.output}, {"--residuals", args.residuals}});
+      !s.ok()) {
+    return Fail(cmd, s);
+  }
   Result<nlohmann::json> options = args.model.ToJson();
   if (!options.ok()) return Fail(cmd, options.status());
   if (args.model.model == "clock") {  // receptions, not pairs
@@ -170,11 +181,6 @@ int RunFit(const FitArgs& args) {
   }
   if (format != "text" && format != "json" && format != "csv") {
     return Fail(cmd, InvalidArgument("--format must be text, json or csv"));
-  }
-  if (!args.residuals.empty() && args.residuals == args.output &&
-      args.output != "-") {
-    return Fail(cmd, InvalidArgument("--residuals and -o name the same file '" +
-                                     args.output + "'"));
   }
   Result<Loss> loss = ParseLoss(args.loss);
   if (!loss.ok()) return Fail(cmd, loss.status());

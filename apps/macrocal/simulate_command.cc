@@ -6,6 +6,7 @@
 #include "clock_commands.h"
 #include "commands.h"
 #include "macrocal/atomic_file.h"
+#include "macrocal/output_paths.h"
 #include "ranging/tof_simulator.h"
 
 namespace macrocal::cli {
@@ -20,6 +21,11 @@ struct SimulateArgs {
 };
 
 int RunSimulate(const SimulateArgs& args) {
+  if (Status s = CheckOutputPaths(
+          {}, {{"-o", args.output}, {"--truth-params", args.truth_params}});
+      !s.ok()) {
+    return Fail("simulate", s);
+  }
   ranging::SimulationOptions o = args.options;
   if (args.layout == "clock") {
     clock::ClockSimulationOptions c = args.clock;
