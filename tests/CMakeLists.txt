@@ -44,6 +44,17 @@ macrocal_add_test_dir(plugins/ranging)
 macrocal_add_test_dir(plugins/clock)
 macrocal_add_test_dir(apps)
 
+# The regression corpus (regression/README.md): one test per case file,
+# discovered when apps_tests is linked. The list of case names is a link
+# dependency, so adding or removing a case file relinks and rediscovers.
+file(GLOB regression_cases RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/regression/cases
+     CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/regression/cases/*)
+list(JOIN regression_cases "\n" regression_case_list)
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/regression_cases.txt
+     CONTENT "${regression_case_list}\n")
+set_property(TARGET apps_tests APPEND PROPERTY LINK_DEPENDS
+             ${CMAKE_CURRENT_BINARY_DIR}/regression_cases.txt)
+
 # Ceres is the independent nonlinear least-squares solver the tof-full tests
 # check the core's Gauss-Newton optimum against. Found by hand:
 # find_package(Ceres) runs Ceres' own FindSuiteSparse, which edits the
