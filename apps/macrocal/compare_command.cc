@@ -56,11 +56,12 @@ int RunCompare(const CompareArgs& args) {
   Result<nlohmann::json> options = args.model.ToJson();
   if (!options.ok()) return Fail(cmd, options.status());
   if (args.model.model == "clock") {  // receptions, held-out broadcasts
-    if (args.folds != 5 || !args.reference_receiver.empty()) {
+    if (args.folds != 5 || !args.reference_receiver.empty() ||
+        args.aggregate != "none") {
       return Fail(cmd, InvalidArgument(
-                           "--folds and --reference-receiver are not "
-                           "available for --model clock (half of the events "
-                           "are held out; --seed chooses which)"));
+                           "--folds, --reference-receiver and --aggregate are "
+                           "not available for --model clock (half of the "
+                           "events are held out; --seed chooses which)"));
     }
     ClockRunArgs c;
     c.model_options = *options;

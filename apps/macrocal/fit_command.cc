@@ -143,6 +143,19 @@ int RunFit(const FitArgs& args) {
       return Fail(cmd, InvalidArgument("--residuals and --reference-receiver "
                                        "are not available for --model clock"));
     }
+    // Refused rather than ignored: a hold the fit does not apply would be
+    // reported with another value than the one asked for.
+    const ConstraintFlags& k = args.constraints;
+    if (!k.hold.empty() || !k.hold_file.empty() || !k.anchors.empty() ||
+        !k.prior.empty() || !k.prior_file.empty() || k.uncertainty != "auto" ||
+        k.sigma_from_weights || args.aggregate != "none" ||
+        args.loss_tuning != 0) {
+      return Fail(cmd, InvalidArgument(
+                           "--hold, --hold-file, --anchors, --prior, "
+                           "--prior-file, --uncertainty, --sigma-from-weights, "
+                           "--aggregate and --loss-tuning are not available "
+                           "for --model clock"));
+    }
     ClockRunArgs c;
     c.model_options = *options;
     c.strategies = {args.method};

@@ -218,11 +218,19 @@ class StageSolver {
   std::vector<int32_t> component_first_device_;  // per stage component
   // [scale-gauge] Per pinned scale direction: its component's devices and
   // the pinned unknown (released to the model's NormalizeGauge under
-  // sum-to-zero).
+  // sum-to-zero, unless the component holds values the map would move).
   struct ScalePin {
     std::vector<int32_t> devices;
     int32_t unknown;
+    int32_t component;
+    bool normalize;  // under sum-to-zero: no user hold or prior in it
   };
+  // [scale-gauge] The model's NormalizeGauge on one component, then every
+  // parameter held there (Removal::kHeld) moved back to its held value along
+  // its null direction, so that a held value is the value reported and no
+  // prediction changes.
+  void MapToCanonicalGauge(const std::vector<int32_t>& devices,
+                           ParameterValues* values) const;
   std::vector<ScalePin> scale_pins_;
   // Per scale pin under sum-to-zero: its component's estimated unknowns and
   // the index of their first unit product C·e_j in the covariance request
@@ -892,13 +900,37 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
     }
     for (int32_t u : unknowns) seen[u] = 0;
     component_unknowns_[c] = unknowns;
-    // [scale-gauge] Does a declared scale direction have a free slot here?
-    bool has_scale = false;
+    // [scale-gauge] The declared scale directions that are a gauge here:
+    // like the linear ones, not if a slot they move is fixed (a hold) or
+    // has a prior, which then fixes the scale.
+    std::vector<const GaugeDirection*> scales;
     for (const GaugeDirection& g : declared) {
-      for (int s = 0; s < num_slots_ && g.scale; ++s) {
-        has_scale |= g.coefficients[s] != 0.0;
+      if (!g.scale) continue;
+      bool moves = false, valid = true, by_hold = false, by_prior = false;
+      for (int32_t d : devices) {
+        for (int s = 0; s < num_slots_; ++s) {
+          if (g.coefficients[s] == 0.0) continue;
+          moves = true;
+          const int32_t u = mapping_.unknown(d, s);
+          if (u < 0) {
+            valid = false;
+            by_hold |= !user_.held.empty() &&
+                       user_.held[static_cast<size_t>(d) * num_slots_ + s];
+          } else {
+            by_prior |= has_prior_[u] != 0;
+          }
+        }
       }
+      if (!moves) continue;
+      if (by_hold) {
+        determined.push_back("[" + g.description +
+                             "] fixed by held parameters");
+      } else if (valid && by_prior) {
+        determined.push_back("[" + g.description + "] fixed by priors");
+      }
+      if (valid && !by_prior) scales.push_back(&g);
     }
+    const bool has_scale = !scales.empty();
     if (directions.empty() && !has_scale) {
       const bool informative = std::any_of(
           unknowns.begin(), unknowns.end(),
@@ -1008,18 +1040,29 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
       }
     }
     // [scale-gauge] Scale directions: always pin the reference device's
-    // first slot the direction moves, at its current value (model.h).
-    for (const GaugeDirection& g : declared) {
-      if (!g.scale) continue;
+    // first slot the direction moves, at its current value (model.h). The
+    // model's map under sum-to-zero moves any parameter of the component,
+    // so it is not applied where the user holds a value or gives a prior.
+    bool user_fixed = false;
+    for (int32_t d : devices) {
       for (int s = 0; s < num_slots_; ++s) {
-        if (g.coefficients[s] == 0.0) continue;
+        const int32_t u = mapping_.unknown(d, s);
+        user_fixed |= u < 0 && !user_.held.empty() &&
+                      user_.held[static_cast<size_t>(d) * num_slots_ + s];
+        user_fixed |= u >= 0 && has_prior_[u] != 0;
+      }
+    }
+    for (const GaugeDirection* g : scales) {
+      for (int s = 0; s < num_slots_; ++s) {
+        if (g->coefficients[s] == 0.0) continue;
         const int32_t u = mapping_.unknown(reference, s);
         if (u < 0 || removal_[u] != Removal::kNone) continue;
         removal_[u] = Removal::kPinned;
-        cg.directions.push_back(g.description);
+        cg.directions.push_back(g->description);
         cg.pinned.push_back(UnknownName(u) + " = " +
                             FormatNumber(CurrentValue(u)));
-        scale_pins_.push_back({devices, u});
+        scale_pins_.push_back(
+            {devices, u, static_cast<int32_t>(c), !user_fixed});
         break;
       }
     }
@@ -1308,14 +1351,37 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
     }
     // [scale-gauge] The model maps each component to its canonical point
     // of the gauge orbit; the pinned value is then an estimate like any.
+    // Where the user holds values or gives priors the map would move them:
+    // the scale stays pinned at the reference device, and a note says so.
+    std::vector<std::string> kept_pin(outcome.gauge.size());
     for (const ScalePin& pin : scale_pins_) {
+      if (!pin.normalize) {
+        for (size_t g = 0; g < outcome.gauge.size(); ++g) {
+          if (outcome.gauge[g].component == pin.component) {
+            kept_pin[g] = UnknownName(pin.unknown) + " = " +
+                          FormatNumber(CurrentValue(pin.unknown));
+            notes_.push_back(
+                "component " + std::to_string(pin.component) +
+                ": the scale gauge stays at the reference device (" +
+                kept_pin[g] +
+                "): its sum-to-zero normalisation would move the values "
+                "held or given a prior there");
+          }
+        }
+        continue;
+      }
       SetValue(pin.unknown, CurrentValue(pin.unknown),
                ParameterStatus::kEstimated);
-      model_.NormalizeGauge(pin.devices, &values_);
+      MapToCanonicalGauge(pin.devices, &values_);
     }
-    for (ComponentGauge& g : outcome.gauge) {
-      g.reference.clear();
-      g.pinned.clear();
+    for (size_t g = 0; g < outcome.gauge.size(); ++g) {
+      ComponentGauge& cg = outcome.gauge[g];
+      cg.pinned.clear();
+      if (kept_pin[g].empty()) {
+        cg.reference.clear();
+      } else {
+        cg.pinned.push_back(kept_pin[g]);
+      }
     }
   }
   FitStatistics& st = outcome.statistics;
@@ -1418,6 +1484,7 @@ CovarianceRequest StageSolver::UncertaintyRequest(
   scale_covariance_.clear();
   if (options_.gauge == GaugePolicy::kSumToZero) {
     for (size_t p = 0; p < scale_pins_.size(); ++p) {
+      if (!scale_pins_[p].normalize) continue;  // stays pinned
       ScaleCovariance sc;
       sc.pin = p;
       std::vector<uint8_t> in_component(num_devices_, 0);
@@ -1618,7 +1685,7 @@ void StageSolver::StoreScaleGaugeUncertainty(const CovarianceResult& cofactor,
         moved.value(static_cast<int32_t>(*key / slots),
                     static_cast<int>(*key % slots)) += h;
       }
-      model_.NormalizeGauge(devices, &moved);
+      MapToCanonicalGauge(devices, &moved);
       for (size_t r = 0; r < rows.size(); ++r) {
         const auto [d, a] = rows[r];
         jac(static_cast<Eigen::Index>(r), j) =
@@ -1646,6 +1713,52 @@ void StageSolver::StoreScaleGaugeUncertainty(const CovarianceResult& cofactor,
                                        static_cast<Eigen::Index>(r)),
                                    0.0))
               : nan;
+    }
+  }
+}
+
+// [scale-gauge] NormalizeGauge, then the held parameters back (see the
+// declaration).
+void StageSolver::MapToCanonicalGauge(const std::vector<int32_t>& devices,
+                                      ParameterValues* values) const {
+  const auto first_key = [&](int32_t u) {
+    const int64_t key = *mapping_.members_begin(u);
+    return std::pair<int32_t, int>(static_cast<int32_t>(key / num_slots_),
+                                   static_cast<int>(key % num_slots_));
+  };
+  std::vector<double> held(holds_.size());
+  for (size_t h = 0; h < holds_.size(); ++h) {
+    const auto [d, s] = first_key(holds_[h].unknown);
+    held[h] = values->value(d, s);
+  }
+  model_.NormalizeGauge(devices, values);
+  // In order: a later hold's direction does not move an earlier held
+  // parameter (AnalyseLocalIdentifiability and HoldSharedAgainstDevices
+  // make them so), so each stays where it is put.
+  for (size_t h = 0; h < holds_.size(); ++h) {
+    const Hold& hold = holds_[h];
+    const int32_t u = hold.unknown;
+    const auto [hd, hs] = first_key(u);
+    const double moved = values->value(hd, hs) - held[h];
+    if (moved == 0.0) continue;
+    double zu = 0;
+    for (const auto& [v, z] : hold.null_direction) {
+      if (v == u) zu = z;
+    }
+    if (zu == 0.0) continue;
+    // Unscaled change of v per unit change of the held parameter.
+    for (const auto& [v, z] : hold.null_direction) {
+      const double step = -moved * (z / norm_[v]) / (zu / norm_[u]);
+      for (const int64_t* k = mapping_.members_begin(v);
+           k != mapping_.members_end(v); ++k) {
+        values->value(static_cast<int32_t>(*k / num_slots_),
+                      static_cast<int>(*k % num_slots_)) += step;
+      }
+    }
+    for (const int64_t* k = mapping_.members_begin(u);
+         k != mapping_.members_end(u); ++k) {
+      values->value(static_cast<int32_t>(*k / num_slots_),
+                    static_cast<int>(*k % num_slots_)) = held[h];
     }
   }
 }

@@ -87,9 +87,8 @@ Result<ClockComparison> CompareClockStrategies(
           continue;
         }
         rows.push_back(i);
-        e.push_back(
-            r.time[i].Minus(ExactTime{r.truth[i].whole, r.truth[i].fraction}) +
-            CorrectionAt(v, d, (*centres)[d], r.time[i]));
+        e.push_back(r.time[i].Minus(r.truth[i]) +
+                    CorrectionAt(v, d, (*centres)[d], r.time[i]));
         x.push_back(r.truth[i].Minus(epoch));
       }
       sc.clock_rms.assign(r.receivers.size(), nan);

@@ -101,6 +101,9 @@ Result<ClockFit> FitReference(const ClockModel& model, const ClockPairs& cp,
   int64_t skew_held = 0;
   std::string skew_held_names;
   std::vector<int32_t> hops(n, -1);
+  // Of a clock whose skew is held: the local time (τ) of the events it
+  // shares with its chain parent, where its correction is determined.
+  std::vector<double> held_at(n, 0.0);
   for (size_t c = 0; c < components.size(); ++c) {
     const auto& devices = components[c];
     if (devices.size() < 2) continue;
@@ -192,6 +195,7 @@ Result<ClockFit> FitReference(const ClockModel& model, const ClockPairs& cp,
                   (skew_held > 1 ? ", " : "") + p.devices.name(q);
             }
             fit.values.set_status(q, ClockModel::kSkew, ParameterStatus::kHeld);
+            held_at[q] = mx;
           }
         }
         fit.values.value(q, ClockModel::kSkew) = slope / ClockModel::kPpm;
@@ -216,6 +220,18 @@ Result<ClockFit> FitReference(const ClockModel& model, const ClockPairs& cp,
       }
       if (with_skew) {
         model.NormalizeGauge(devices, &fit.values);
+        // A held skew is reported at its held value (0: the clock runs at
+        // the mean rate); its correction where its events are is kept.
+        for (int32_t d : devices) {
+          if (fit.values.status(d, ClockModel::kSkew) !=
+              ParameterStatus::kHeld) {
+            continue;
+          }
+          fit.values.value(d, ClockModel::kOffset) +=
+              ClockModel::kPpm * fit.values.value(d, ClockModel::kSkew) *
+              held_at[d];
+          fit.values.value(d, ClockModel::kSkew) = 0.0;
+        }
       } else {  // offsets only: mean offset 0
         double mean = 0;
         for (int32_t d : devices)

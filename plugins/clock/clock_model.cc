@@ -1,5 +1,6 @@
 #include "clock/clock_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -36,9 +37,15 @@ Result<std::unique_ptr<Model>> ClockModel::Create(const nlohmann::json& json) {
       if (options.delay_column == "none") options.delay_column.clear();
     } else if (key == "centres" && value.is_object()) {
       for (const auto& [id, c] : value.items()) {
-        if (!c.is_number_integer()) {
-          return InvalidArgument("clock model: centre of '" + id +
-                                 "' must be an integer");
+        if (!c.is_number_integer() ||
+            (c.is_number_unsigned() &&
+             c.get<uint64_t>() >
+                 static_cast<uint64_t>(std::numeric_limits<int64_t>::max()))) {
+          return InvalidArgument(
+              "clock model: centre of '" + id +
+              "' must be an integer that fits 64 bits (-9223372036854775808 "
+              "to 9223372036854775807), got " +
+              c.dump());
         }
         options.centres[id] = c.get<int64_t>();
       }
@@ -176,28 +183,34 @@ std::vector<double> ClockModel::Calibrate(const PairObservations& obs,
 
 void ClockModel::NormalizeGauge(const std::vector<int32_t>& devices,
                                 ParameterValues* values) const {
-  std::vector<int32_t> use;
+  // The clocks whose skew is estimated define the time scale. A held skew
+  // is a convention (the clock's times cannot separate it from its offset),
+  // so those clocks take no part in either mean: the canonical point does
+  // not depend on their held values, and the core moves each back to its
+  // held skew afterwards without changing a prediction (model.h).
+  std::vector<int32_t> use, define;
   for (int32_t d : devices) {
     if (d < static_cast<int32_t>(centre_by_index_.size()) &&
         values->usable(d, kOffset) && values->usable(d, kSkew)) {
       use.push_back(d);
+      if (values->status(d, kSkew) != ParameterStatus::kHeld) {
+        define.push_back(d);
+      }
     }
   }
   if (use.empty()) return;
+  const bool any_rate = !define.empty();
+  if (!any_rate) define = use;
   // Scale about the epoch C (mean centre, an integer) by β = 1/mean(1+s).
-  const int64_t first = centre_by_index_[use[0]];
-  double mean_centre = 0, mean_rate = 0, rates = 0;
-  for (int32_t d : use) {
+  const int64_t first = centre_by_index_[define[0]];
+  double mean_centre = 0, mean_rate = 0;
+  for (int32_t d : define) {
     mean_centre += static_cast<double>(centre_by_index_[d] - first);
-    // Held skews are not estimates: they follow the others' mean.
-    if (values->status(d, kSkew) != ParameterStatus::kHeld) {
-      mean_rate += 1 + kPpm * values->value(d, kSkew);
-      rates += 1;
-    }
+    mean_rate += 1 + kPpm * values->value(d, kSkew);
   }
-  const double count = static_cast<double>(use.size());
+  const double count = static_cast<double>(define.size());
   const int64_t epoch = first + std::llround(mean_centre / count);
-  const double beta = rates > 0 ? rates / mean_rate : 1.0;
+  const double beta = any_rate ? count / mean_rate : 1.0;
   double mean_correction = 0;
   for (int32_t d : use) {
     const double rel = static_cast<double>(centre_by_index_[d] - epoch);
@@ -207,7 +220,11 @@ void ClockModel::NormalizeGauge(const std::vector<int32_t>& devices,
     const double o_new = (beta - 1) * rel + beta * values->value(d, kOffset);
     values->value(d, kSkew) = s_new;
     values->value(d, kOffset) = o_new;
-    mean_correction += o_new - kPpm * s_new * rel;
+  }
+  for (int32_t d : define) {
+    const double rel = static_cast<double>(centre_by_index_[d] - epoch);
+    mean_correction +=
+        values->value(d, kOffset) - kPpm * values->value(d, kSkew) * rel;
   }
   mean_correction /= count;
   for (int32_t d : use) values->value(d, kOffset) -= mean_correction;
@@ -221,6 +238,30 @@ Result<std::unique_ptr<ClockModel>> BuildClockModel(
   const std::vector<int64_t> median = MedianCentres(receptions);
   for (int32_t d = 0; d < receptions.receivers.size(); ++d) {
     o.centres.emplace(receptions.receivers.name(d), median[d]);
+  }
+  // A given centre must stay within int64 differences of the times, as the
+  // times are of each other (ReadReceptions), so that τ = t − centre and
+  // every centre difference are exact.
+  int64_t lo = std::numeric_limits<int64_t>::max();
+  int64_t hi = std::numeric_limits<int64_t>::min();
+  for (const ExactTime& t : receptions.time) {
+    lo = std::min(lo, t.whole);
+    hi = std::max(hi, t.whole);
+  }
+  for (const ExactTime& t : receptions.truth) {
+    lo = std::min(lo, t.whole);
+    hi = std::max(hi, t.whole);
+  }
+  for (int32_t d = 0; d < receptions.receivers.size(); ++d) {
+    const int64_t c = o.centres.at(receptions.receivers.name(d));
+    int64_t span = 0;
+    if (__builtin_sub_overflow(std::max(hi, c), std::min(lo, c), &span)) {
+      return InvalidArgument(
+          "clock model: the centre " + std::to_string(c) + " of clock '" +
+          receptions.receivers.name(d) +
+          "' is more than 9223372036854775807 units (2^63 - 1) from the "
+          "times read: differences could not be formed exactly");
+    }
   }
   auto model = std::make_unique<ClockModel>(std::move(o));
   model->set_device_order(receptions.receivers);

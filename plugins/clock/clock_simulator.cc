@@ -9,9 +9,10 @@
 namespace macrocal::clock {
 
 std::string FormatTime(const ExactTime& t) {
-  // whole + fraction with fraction rounded to 4 decimals.
+  // whole + fraction with the fraction rounded to 4 decimals.
+  constexpr int64_t kPerDecimal = ExactTime::kAttoPerUnit / 10000;
   int64_t whole = t.whole;
-  int64_t frac = std::llround(t.fraction * 1e4);
+  int64_t frac = (t.atto + kPerDecimal / 2) / kPerDecimal;
   if (frac >= 10000) {
     frac -= 10000;
     ++whole;
@@ -30,16 +31,17 @@ std::string FormatTime(const ExactTime& t) {
 
 namespace {
 
+// x rounded to 1e-4 (the precision the simulator writes).
 ExactTime Rounded(long double x) {
   const long double w = std::floor(x);
   ExactTime t;
   t.whole = static_cast<int64_t>(w);
-  const double f = static_cast<double>(std::round((x - w) * 1e4L)) / 1e4;
-  t.fraction = f;
-  if (t.fraction >= 1.0) {
-    t.fraction = 0;
+  int64_t frac = static_cast<int64_t>(std::round((x - w) * 1e4L));
+  if (frac >= 10000) {
+    frac = 0;
     ++t.whole;
   }
+  t.atto = frac * (ExactTime::kAttoPerUnit / 10000);
   return t;
 }
 

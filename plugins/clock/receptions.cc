@@ -1,79 +1,55 @@
 #include "clock/receptions.h"
 
 #include <algorithm>
-#include <cmath>
+#include <string>
+#include <string_view>
 #include <unordered_map>
 
 namespace macrocal::clock {
 
-ExactTime ExactTime::Plus(double d) const {
-  const double f = fraction + d;
-  const double whole_part = std::floor(f);
-  ExactTime t;
-  t.whole = whole + static_cast<int64_t>(whole_part);
-  t.fraction = f - whole_part;
-  if (t.fraction >= 1.0) {  // rounding of f − floor(f)
-    t.fraction = 0.0;
-    ++t.whole;
-  }
-  return t;
-}
+namespace {
 
-Result<ExactTime> ParseExactTime(std::string_view text,
-                                 const std::string& where,
-                                 std::string_view what) {
-  const auto bad = [&](const char* why) -> Status {
-    return InvalidInput(where + ": " + std::string(what) + " '" +
-                        std::string(text) + "' " + why);
-  };
-  if (text.empty()) return bad("is empty");
-  size_t i = 0;
-  bool negative = false;
-  if (text[i] == '+' || text[i] == '-') negative = text[i++] == '-';
-  const size_t int_begin = i;
-  while (i < text.size() && text[i] >= '0' && text[i] <= '9') ++i;
-  const size_t int_end = i;
-  size_t frac_begin = i, frac_end = i;
-  if (i < text.size() && text[i] == '.') {
-    frac_begin = ++i;
-    while (i < text.size() && text[i] >= '0' && text[i] <= '9') ++i;
-    frac_end = i;
-  }
-  if (int_end == int_begin && frac_end == frac_begin) {
-    return bad("is not a number");
-  }
-  if (i < text.size() && (text[i] == 'e' || text[i] == 'E')) {
-    // Scientific notation: through a double (precision of a double).
-    Result<double> d = ParseFiniteDouble(text, where, what);
-    if (!d.ok()) return d.status();
-    if (std::abs(*d) > 9e18) return bad("is out of range");
-    ExactTime t;
-    t.whole = static_cast<int64_t>(std::floor(*d));
-    t.fraction = *d - std::floor(*d);
-    return t;
-  }
-  if (i != text.size()) return bad("is not a number");
-  if (int_end - int_begin > 18) return bad("is out of range (over 18 digits)");
-  int64_t whole = 0;
-  for (size_t k = int_begin; k < int_end; ++k)
-    whole = whole * 10 + (text[k] - '0');
-  double fraction = 0;
-  // Digits from the last: each step is one correctly rounded operation.
-  for (size_t k = frac_end; k > frac_begin; --k) {
-    fraction = (fraction + (text[k - 1] - '0')) / 10.0;
-  }
-  ExactTime t{whole, fraction};
-  if (t.fraction >= 1.0) t = ExactTime{whole + 1, 0.0};
-  if (negative && (t.whole != 0 || t.fraction != 0)) {
-    // −(w + f) = −(w + 1) + (1 − f)
-    if (t.fraction > 0) {
-      t = ExactTime{-t.whole - 1, 1.0 - t.fraction};
-    } else {
-      t.whole = -t.whole;
+// The smallest and largest integer part of the times and truths read so far
+// and the lines they are on: every new one must keep max − min within int64.
+class TimeSpan {
+ public:
+  // Fails naming `where` when `t` is too far from an earlier time.
+  Status Add(const ExactTime& t, const std::string& where,
+             std::string_view what, std::string_view text, int64_t line) {
+    if (line_lo_ < 0) {
+      lo_ = hi_ = t.whole;
+      line_lo_ = line_hi_ = line;
+      return Status::Ok();
     }
+    const int64_t lo = std::min(lo_, t.whole), hi = std::max(hi_, t.whole);
+    int64_t span = 0;
+    if (__builtin_sub_overflow(hi, lo, &span)) {
+      const int64_t other = t.whole < lo_ ? line_hi_ : line_lo_;
+      return InvalidInput(
+          where + ": " + std::string(what) + " " + QuotedForMessage(text) +
+          " is more than 9223372036854775807 units (2^63 - 1) away from the "
+          "time or truth on line " +
+          std::to_string(other) +
+          ": differences of times could not be formed exactly as 64-bit "
+          "integers");
+    }
+    if (t.whole < lo_) {
+      lo_ = t.whole;
+      line_lo_ = line;
+    }
+    if (t.whole > hi_) {
+      hi_ = t.whole;
+      line_hi_ = line;
+    }
+    return Status::Ok();
   }
-  return t;
-}
+
+ private:
+  int64_t lo_ = 0, hi_ = 0;
+  int64_t line_lo_ = -1, line_hi_ = -1;
+};
+
+}  // namespace
 
 std::vector<std::vector<int64_t>> Receptions::ByEvent() const {
   std::vector<std::vector<int64_t>> by(event_names.size());
@@ -106,6 +82,7 @@ Result<Receptions> ReadReceptions(const CsvTable& table,
   Receptions r;
   std::unordered_map<std::string, int32_t> event_index;
   std::unordered_map<int64_t, int64_t> seen;  // event·2^32 + receiver → row
+  TimeSpan span;
   for (int64_t row = 0; row < table.num_rows(); ++row) {
     const std::string_view ev = table.Field(row, *ce);
     const std::string_view rx = table.Field(row, *cr);
@@ -126,20 +103,41 @@ Result<Receptions> ReadReceptions(const CsvTable& table,
                           std::string(ev) + "' (first on line " +
                           std::to_string(table.LineNumber(s->second)) + ")");
     }
+    const std::string_view time_text = table.Field(row, *ct);
     Result<ExactTime> t =
-        ParseExactTime(table.Field(row, *ct), table.Where(row, *ct), "time");
+        ParseExactTime(time_text, table.Where(row, *ct), "time");
     if (!t.ok()) return t.status();
     ExactTime time = *t;
+    const int64_t line = table.LineNumber(row);
     if (c_delay >= 0) {
-      Result<double> delay = ParseFiniteDouble(
-          table.Field(row, c_delay), table.Where(row, c_delay), "delay");
+      const std::string_view delay_text = table.Field(row, c_delay);
+      Result<ExactTime> delay =
+          ParseExactTime(delay_text, table.Where(row, c_delay), "delay");
       if (!delay.ok()) return delay.status();
-      time = time.Plus(-*delay);
+      if (!Subtract(*t, *delay, &time)) {
+        return InvalidInput(table.Where(row, c_delay) + ": time " +
+                            QuotedForMessage(time_text) + " minus delay " +
+                            QuotedForMessage(delay_text) +
+                            " is out of range: its integer part does not fit "
+                            "a 64-bit integer");
+      }
+    }
+    if (Status s = span.Add(time, table.Where(row, *ct),
+                            c_delay >= 0 ? "time (minus its delay)" : "time",
+                            time_text, line);
+        !s.ok()) {
+      return s;
     }
     if (c_truth >= 0) {
-      Result<ExactTime> truth = ParseExactTime(
-          table.Field(row, c_truth), table.Where(row, c_truth), "truth");
+      const std::string_view truth_text = table.Field(row, c_truth);
+      Result<ExactTime> truth =
+          ParseExactTime(truth_text, table.Where(row, c_truth), "truth");
       if (!truth.ok()) return truth.status();
+      if (Status s = span.Add(*truth, table.Where(row, c_truth), "truth",
+                              truth_text, line);
+          !s.ok()) {
+        return s;
+      }
       r.truth.push_back(*truth);
     }
     if (c_weight >= 0) {

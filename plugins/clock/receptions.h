@@ -7,48 +7,30 @@
 // evaluation), `delay` (known propagation delay, subtracted from `time`) and
 // `weight` (relative weight, > 0; inverse variance of the reading).
 //
-// Precision. Timestamps reach 1e13 (ns) with sub-nanosecond digits. A time
-// is parsed exactly as an integer part (int64) and a fraction in [0, 1)
-// (a double, ≈1e-17 absolute), never through one double, and every clock's
-// times are centred on an integer centre (its median integer part): the
-// model only ever sees τ = (whole − centre) + fraction.
+// Precision. `time`, `truth` and `delay` are times (exact_time.h): an
+// int64 integer part and a fraction held to 1e-18 of the unit, read from
+// the digits in any notation ("1700000000000000000", "1.7e18", "1e-3")
+// without a double in between; a number whose integer part does not fit
+// int64 is refused with its position. `time − delay` is formed exactly, and
+// the integer parts of all times and truths of a file must differ by at
+// most 2^63 − 1 (refused otherwise), so that every difference of integer
+// parts the model forms is an exact int64. Every clock's times are centred on
+// an integer centre (its median integer part): the model only ever sees τ =
+// (whole − centre) + fraction, rounded once to a double (relative
+// precision 1.1e-16 of τ).
 #ifndef MACROCAL_PLUGINS_CLOCK_RECEPTIONS_H_
 #define MACROCAL_PLUGINS_CLOCK_RECEPTIONS_H_
 
 #include <cstdint>
 #include <string>
-#include <string_view>
 #include <vector>
 
+#include "clock/exact_time.h"
 #include "macrocal/csv_table.h"
 #include "macrocal/device_registry.h"
 #include "macrocal/status.h"
 
 namespace macrocal::clock {
-
-// A time as integer part plus fraction in [0, 1): value = whole + fraction.
-struct ExactTime {
-  int64_t whole = 0;
-  double fraction = 0;
-  // (this − other) as a double; exact to ≈1e-16 relative of the difference.
-  double Minus(const ExactTime& other) const {
-    return static_cast<double>(whole - other.whole) +
-           (fraction - other.fraction);
-  }
-  double Minus(int64_t other) const {
-    return static_cast<double>(whole - other) + fraction;
-  }
-  // this + d, renormalised (d small compared with 2^53).
-  ExactTime Plus(double d) const;
-};
-
-// Parses a decimal number ("-12.5", "8605378893.865", "1e3") exactly into
-// whole + fraction. Plain decimal notation (up to 18 integer digits) is
-// exact; a number with an exponent goes through a double. Errors name
-// `where` and `what`.
-Result<ExactTime> ParseExactTime(std::string_view text,
-                                 const std::string& where,
-                                 std::string_view what);
 
 struct ReceptionColumns {
   std::string event = "event";
@@ -80,9 +62,10 @@ struct Receptions {
   std::vector<std::vector<int64_t>> ByEvent() const;
 };
 
-// Reads and validates: missing column, empty or malformed field, weight ≤ 0,
-// a receiver listed twice for one event, no event heard by two receivers —
-// each an error naming file:line:column.
+// Reads and validates: missing column, empty or malformed field, a time,
+// truth or delay out of range (or time − delay, or times more than 2^63 − 1
+// units apart), weight ≤ 0, a receiver listed twice for one event, no event
+// heard by two receivers — each an error naming file:line:column.
 Result<Receptions> ReadReceptions(const CsvTable& table,
                                   const ReceptionColumns& columns = {});
 

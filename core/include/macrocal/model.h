@@ -26,12 +26,13 @@
 //   which the predictions do not stay unchanged but all residuals scale
 //   together (x ↦ λx in homogeneous coordinates, e.g. every clock's offset
 //   and rate multiplied by λ): least squares would slide along it to the
-//   trivial solution λ = 0. The core never verifies it; it always pins, in
-//   every connected component, the reference device's first slot with a
-//   nonzero coefficient at its current value (whatever the gauge policy),
-//   and under the sum-to-zero policy then calls Model::NormalizeGauge so the
-//   model can move the component along its gauge orbit to its canonical
-//   (e.g. mean-of-devices) representative.
+//   trivial solution λ = 0. The core never verifies it; it pins, in every
+//   connected component, the reference device's first slot with a nonzero
+//   coefficient at its current value (whatever the gauge policy) unless a
+//   slot it moves is held by the user or has a prior there (which fixes the
+//   scale), and under the sum-to-zero policy then calls
+//   Model::NormalizeGauge so the model can move the component along its
+//   gauge orbit to its canonical (e.g. mean-of-devices) representative.
 #ifndef MACROCAL_MODEL_H_
 #define MACROCAL_MODEL_H_
 
@@ -142,6 +143,14 @@ class Model {
   // component (`devices`) along the gauge orbit to the model's canonical
   // representative; called by the core under the sum-to-zero policy after
   // the solve (values only; statuses stay). Default: nothing to do.
+  // A parameter with status kHeld is a convention, not an estimate (the
+  // data cannot separate it from its device's other parameters): the
+  // canonical point must be defined without it (so that it does not depend
+  // on the held value); the core then moves each held parameter back to
+  // its held value along the direction the data cannot see, so the held
+  // value is the one reported and no prediction changes. The core does not
+  // call it on a component where the user holds a value or gives a prior
+  // (the scale then stays pinned at the reference device).
   virtual void NormalizeGauge(const std::vector<int32_t>& devices,
                               ParameterValues* values) const {
     (void)devices;

@@ -82,6 +82,95 @@ TEST_F(ClockCli, SimulateFitCompare) {
       cj["strategies"]["reference"]["heldout"]["rms"].get<double>() * 1.0001);
 }
 
+// The table of a text report (from the header line on; the lines above it
+// carry solver timings).
+std::string Table(const std::string& report) {
+  const size_t at = report.find("\nclock\t");
+  return at == std::string::npos ? std::string() : report.substr(at);
+}
+
+TEST_F(ClockCli, UnixNanosecondTimesInEitherNotationGiveIdenticalResults) {
+  // The reliability issue's reproducers (unixns.csv, unixns_sci.csv): the
+  // same 19-digit times as digits and in exponent form. A double holds
+  // them only to 256 ns.
+  const std::string digits = Path("unixns.csv"), sci = Path("unixns_sci.csv");
+  std::ofstream(digits) << "event,receiver,time\n"
+                           "e1,a,1700000000000000000\n"
+                           "e1,b,1700000000000000100\n"
+                           "e2,a,1700000001000000000\n"
+                           "e2,b,1700000001000000150\n"
+                           "e3,a,1700000002000000000\n"
+                           "e3,b,1700000002000000110\n";
+  std::ofstream(sci) << "event,receiver,time\n"
+                        "e1,a,1.700000000000000000e18\n"
+                        "e1,b,1.700000000000000100e18\n"
+                        "e2,a,1.700000001000000000e18\n"
+                        "e2,b,1.700000001000000150e18\n"
+                        "e3,a,1.700000002000000000e18\n"
+                        "e3,b,1.700000002000000110e18\n";
+  for (const char* gauge : {"sum-to-zero", "reference --reference a"}) {
+    SCOPED_TRACE(gauge);
+    const std::string flags = std::string("fit --model clock --gauge ") + gauge;
+    CliRun a = Cli(flags + " " + digits, dir_.string());
+    CliRun b = Cli(flags + " " + sci, dir_.string());
+    ASSERT_EQ(a.code, 0) << a.err;
+    ASSERT_EQ(b.code, 0) << b.err;
+    ASSERT_FALSE(Table(a.out).empty()) << a.out;
+    EXPECT_EQ(Table(a.out), Table(b.out));
+    // Centres printed as the integers they are.
+    EXPECT_NE(a.out.find("\t1700000001000000000\n"), std::string::npos)
+        << a.out;
+    EXPECT_NE(a.out.find("\t1700000001000000150\n"), std::string::npos)
+        << a.out;
+  }
+  // b − a is 100, 150, 110 ns at 0, 1, 2 s: relative to a, b's offset at
+  // its centre is −120 ns and its skew −0.005 ppm (slope 10 ns / 2 s).
+  for (const std::string& file : {digits, sci}) {
+    CliRun r = Cli("fit --model clock --gauge reference --reference a -o " +
+                       Path("p.json") + " " + file,
+                   dir_.string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::string text = Slurp(Path("p.json"));
+    EXPECT_NE(text.find("\"centre\": 1700000001000000150"), std::string::npos)
+        << text;
+    const auto j = nlohmann::json::parse(text);
+    ASSERT_EQ(j["clocks"].size(), 2u);
+    const auto& b = j["clocks"][1];
+    EXPECT_EQ(b["clock"], "b");
+    EXPECT_EQ(b["centre"].get<int64_t>(), 1700000001000000150);
+    EXPECT_NEAR(b["offset"]["value"].get<double>(), -120, 1e-6);
+    EXPECT_NEAR(b["skew"]["value"].get<double>(), -0.005, 1e-9);
+  }
+}
+
+TEST_F(ClockCli, TimesBeyondInt64AreRefusedWithTheirPosition) {
+  const std::string csv = Path("big.csv");
+  std::ofstream(csv) << "event,receiver,time\ne1,a,1\ne1,b,9.3e18\n";
+  CliRun r = Cli("fit --model clock " + csv, dir_.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(csv + ":3:3"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("out of range"), std::string::npos) << r.err;
+}
+
+TEST_F(ClockCli, HoldsAndPriorsAreRefusedNotIgnored) {
+  // Ignored, a hold would be reported with another value than the one held.
+  const std::string csv = Path("clk.csv");
+  ASSERT_EQ(Cli("simulate clock --seed 7 --clocks 4 --broadcasters 1 "
+                "--events 10 -o " +
+                    csv,
+                dir_.string())
+                .code,
+            0);
+  for (const char* flag : {"--hold c1:skew=0", "--prior c1:offset=0,1",
+                           "--aggregate median", "--uncertainty off"}) {
+    CliRun r = Cli(std::string("fit --model clock ") + flag + " " + csv,
+                   dir_.string());
+    EXPECT_EQ(r.code, 2) << flag;
+    EXPECT_NE(r.err.find("not available for --model clock"), std::string::npos)
+        << flag << ": " << r.err;
+  }
+}
+
 TEST_F(ClockCli, BadInputNamesFileLineColumnAndExitsTwo) {
   const std::string csv = Path("bad.csv");
   std::ofstream(csv) << "event,receiver,time\ne1,a,100.5\ne1,b,1e5x\n";

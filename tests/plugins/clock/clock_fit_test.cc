@@ -318,6 +318,247 @@ TEST(ClockFit, ReferenceStrategyIsClassicRbsOnOneDomain) {
               joint->values.value(1, ClockModel::kSkew), 1e-6);
 }
 
+// The default simulation (24 clocks, 4 domains, seed 1) plus a clock c99
+// that hears one event, with c0: its skew cannot be separated from its
+// offset and is held (the reliability issue's reproducer).
+Problem WithSingleReceptionClock() {
+  Problem p;
+  ClockSimulationOptions o;
+  o.seed = 1;
+  Result<ClockSimulation> sim = SimulateClocks(o);
+  EXPECT_TRUE(sim.ok()) << sim.status().message();
+  p.sim = std::move(sim).value();
+  Receptions& r = p.sim.receptions;
+  int64_t first_c0 = 0;
+  while (r.receiver[first_c0] != 0) ++first_c0;
+  const int32_t zz = r.num_events();
+  r.event_names.push_back("zz");
+  const int32_t c99 = r.receivers.Intern("c99");
+  for (const auto& [clock, late] :
+       {std::pair<int32_t, int64_t>{0, 0}, {c99, 436}}) {
+    r.event.push_back(zz);
+    r.receiver.push_back(clock);
+    ExactTime t = r.time[first_c0];
+    t.whole += late;
+    r.time.push_back(t);
+    r.truth.push_back(r.truth[first_c0]);
+    r.input_row.push_back(r.size());
+  }
+  auto model = BuildClockModel({{"skew", true}}, r);
+  EXPECT_TRUE(model.ok()) << model.status().message();
+  p.model = std::move(model).value();
+  p.centres = *p.model->CentresFor(r.receivers);
+  p.pairs = ReceptionsToPairs(r, p.centres);
+  return p;
+}
+
+TEST(ClockFit, HeldSkewIsReportedAtItsHeldValueInEveryGauge) {
+  Problem p = WithSingleReceptionClock();
+  const int32_t c99 = p.sim.receptions.receivers.Find("c99");
+  for (Strategy strategy : {Strategy::kJoint, Strategy::kReference}) {
+    for (GaugePolicy gauge :
+         {GaugePolicy::kSumToZero, GaugePolicy::kReference}) {
+      SCOPED_TRACE(std::string(ToString(strategy)) + " " + ToString(gauge));
+      ClockFitOptions fo;
+      fo.strategy = strategy;
+      fo.gauge = gauge;
+      Result<ClockFit> fit = FitClocks(*p.model, p.pairs, fo);
+      ASSERT_TRUE(fit.ok()) << fit.status().message();
+      EXPECT_EQ(fit->values.status(c99, ClockModel::kSkew),
+                ParameterStatus::kHeld);
+      EXPECT_EQ(fit->values.value(c99, ClockModel::kSkew), 0.0);
+      bool noted = false;
+      for (const std::string& n : fit->notes) {
+        noted |= n.find(strategy == Strategy::kJoint
+                            ? "skew[c99] is held at 0"
+                            : "skew held at 0 (c99)") != std::string::npos;
+      }
+      EXPECT_TRUE(noted);
+      if (strategy == Strategy::kJoint) {
+        // No standard error for a convention; an honest one for the offset
+        // (about √2 × the 50 ns jitter: one pair with c0).
+        EXPECT_FALSE(fit->Sigma(c99, ClockModel::kSkew) > 0);
+        EXPECT_GT(fit->Sigma(c99, ClockModel::kOffset), 60);
+        EXPECT_LT(fit->Sigma(c99, ClockModel::kOffset), 120);
+      }
+      // Its one pair is still fitted exactly: holding the skew there moved
+      // the offset along the direction the data cannot see.
+      const std::vector<double> e =
+          p.model->Calibrate(p.pairs.pairs, fit->values);
+      for (int64_t i = 0; i < p.pairs.pairs.size(); ++i) {
+        if (p.pairs.pairs.target[i] == c99 || p.pairs.pairs.source[i] == c99) {
+          EXPECT_NEAR(e[i], 0, 1e-6);
+        }
+      }
+    }
+  }
+}
+
+TEST(ClockFit, MeanGaugeDoesNotDependOnTheClockTheScaleWasPinnedAt) {
+  // Under sum-to-zero the core pins the scale at a reference clock and the
+  // model maps the result to the mean of the clocks: the answer must not
+  // depend on that internal choice, held clocks included.
+  Problem p = WithSingleReceptionClock();
+  std::vector<ClockFit> fits;
+  for (const char* pin : {"c0", "c5", "c21"}) {
+    ClockFitOptions fo;
+    fo.reference = pin;
+    Result<ClockFit> fit = FitClocks(*p.model, p.pairs, fo);
+    ASSERT_TRUE(fit.ok()) << fit.status().message();
+    fits.push_back(std::move(fit).value());
+  }
+  for (size_t k = 1; k < fits.size(); ++k) {
+    for (int32_t d = 0; d < p.sim.receptions.receivers.size(); ++d) {
+      const std::string& name = p.sim.receptions.receivers.name(d);
+      EXPECT_NEAR(fits[k].values.value(d, ClockModel::kOffset),
+                  fits[0].values.value(d, ClockModel::kOffset), 1e-3)
+          << name;
+      EXPECT_NEAR(fits[k].values.value(d, ClockModel::kSkew),
+                  fits[0].values.value(d, ClockModel::kSkew), 1e-8)
+          << name;
+    }
+  }
+}
+
+TEST(ClockFit, MeanGaugeIsTheMeanOfTheClocksWhoseSkewIsEstimated) {
+  Problem p = WithSingleReceptionClock();
+  Result<ClockFit> fit = FitClocks(*p.model, p.pairs, {});
+  ASSERT_TRUE(fit.ok()) << fit.status().message();
+  const int32_t n = p.sim.receptions.receivers.size();
+  double skew_sum = 0;
+  int estimated = 0;
+  for (int32_t d = 0; d < n; ++d) {
+    if (fit->values.status(d, ClockModel::kSkew) == ParameterStatus::kHeld) {
+      continue;
+    }
+    skew_sum += fit->values.value(d, ClockModel::kSkew);
+    ++estimated;
+  }
+  EXPECT_EQ(estimated, n - 1);
+  EXPECT_NEAR(skew_sum, 0, 1e-6);
+  for (int64_t t : {p.centres[0], p.centres[0] + 30000000000}) {
+    double sum = 0;
+    for (int32_t d = 0; d < n; ++d) {
+      if (fit->values.status(d, ClockModel::kSkew) == ParameterStatus::kHeld) {
+        continue;
+      }
+      sum += fit->values.value(d, ClockModel::kOffset) +
+             1e-6 * fit->values.value(d, ClockModel::kSkew) *
+                 static_cast<double>(t - p.centres[d]);
+    }
+    EXPECT_NEAR(sum / estimated, 0, 1e-4);
+  }
+}
+
+TEST(ClockFit, UserHoldsKeepTheirValuesUnderTheMeanGauge) {
+  // Holds through the core's options: a held skew fixes the scale (no
+  // pin besides it), a held offset keeps the scale at the reference clock;
+  // either way the value held is the value reported, and the fit is the
+  // reference-gauge fit moved along the gauge orbit (same residuals).
+  Problem p = WithSingleReceptionClock();
+  const int32_t c3 = p.sim.receptions.receivers.Find("c3");
+  CalibrationOptions ref;
+  ref.uncertainty = UncertaintyMode::kOff;
+  ref.gauge = GaugePolicy::kReference;
+  ref.reference = "c3";
+  Result<CalibrationResult> base = Calibrate(*p.model, p.pairs.pairs, ref);
+  ASSERT_TRUE(base.ok()) << base.status().message();
+  for (int slot : {ClockModel::kSkew, ClockModel::kOffset}) {
+    SCOPED_TRACE(slot == ClockModel::kSkew ? "skew" : "offset");
+    CalibrationOptions o;
+    o.uncertainty = UncertaintyMode::kOff;
+    o.hold = {{"c3", slot == ClockModel::kSkew ? "skew" : "offset", 2.0}};
+    Result<CalibrationResult> r = Calibrate(*p.model, p.pairs.pairs, o);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    EXPECT_EQ(r->values.status(c3, slot), ParameterStatus::kAnchored);
+    EXPECT_EQ(r->values.value(c3, slot), 2.0);
+    // χ² scales with the square of the overall rate, here within ~10 ppm
+    // of c3's; pinning the scale on top of a held skew would misfit by ms.
+    EXPECT_NEAR(r->statistics.chi2, base->statistics.chi2,
+                1e-4 * base->statistics.chi2);
+    EXPECT_EQ(r->statistics.gauge_constraints, 1);
+    if (slot == ClockModel::kSkew) {  // rates relative to c3's as in `base`
+      for (int32_t d = 0; d < p.sim.receptions.receivers.size(); ++d) {
+        if (r->values.status(d, ClockModel::kSkew) == ParameterStatus::kHeld) {
+          continue;
+        }
+        const double ratio = (1 + 1e-6 * r->values.value(d, slot)) /
+                             (1 + 1e-6 * r->values.value(c3, slot));
+        EXPECT_NEAR(ratio, 1 + 1e-6 * base->values.value(d, slot), 1e-12) << d;
+      }
+    } else {
+      bool noted = false;
+      for (const std::string& n : r->notes) {
+        noted |= n.find("scale gauge stays at the reference device") !=
+                 std::string::npos;
+      }
+      EXPECT_TRUE(noted);
+    }
+  }
+}
+
+// The receptions written as CSV (times exactly to 1e-4) and read back.
+Result<Receptions> RoundTrip(const ClockSimulation& sim) {
+  Result<CsvTable> t = CsvTable::Parse(SimulationToCsv(sim), "clk.csv");
+  if (!t.ok()) return t.status();
+  return ReadReceptions(*t);
+}
+
+TEST(ClockFit, TimesShiftedBy1p7e18NanosecondsGiveTheSameParameters) {
+  // Unix-epoch nanoseconds: 19 digits, beyond a double's 2^53. Read from
+  // text and fitted, they must give the parameters of the same network at
+  // small times.
+  constexpr int64_t kShift = 1700000000000000000;
+  ClockSimulationOptions o;
+  o.seed = 2;
+  o.clocks = 12;
+  o.broadcasters = 2;
+  Result<ClockSimulation> sim = SimulateClocks(o);
+  ASSERT_TRUE(sim.ok()) << sim.status().message();
+  ClockSimulation shifted = *sim;
+  for (ExactTime& t : shifted.receptions.time) t.whole += kShift;
+  for (ExactTime& t : shifted.receptions.truth) t.whole += kShift;
+  ASSERT_NE(SimulationToCsv(shifted).find(",17000050"), std::string::npos);
+  Result<Receptions> small = RoundTrip(*sim), big = RoundTrip(shifted);
+  ASSERT_TRUE(small.ok()) << small.status().message();
+  ASSERT_TRUE(big.ok()) << big.status().message();
+  auto model_small = BuildClockModel(nlohmann::json::object(), *small);
+  auto model_big = BuildClockModel(nlohmann::json::object(), *big);
+  ASSERT_TRUE(model_small.ok() && model_big.ok());
+  const auto centres_small = *(*model_small)->CentresFor(small->receivers);
+  const auto centres_big = *(*model_big)->CentresFor(big->receivers);
+  for (size_t d = 0; d < centres_small.size(); ++d) {
+    EXPECT_EQ(centres_big[d] - centres_small[d], kShift);
+  }
+  const ClockPairs pairs_small = ReceptionsToPairs(*small, centres_small);
+  const ClockPairs pairs_big = ReceptionsToPairs(*big, centres_big);
+  for (Strategy strategy : {Strategy::kJoint, Strategy::kReference}) {
+    for (GaugePolicy gauge :
+         {GaugePolicy::kSumToZero, GaugePolicy::kReference}) {
+      SCOPED_TRACE(std::string(ToString(strategy)) + " " + ToString(gauge));
+      ClockFitOptions fo;
+      fo.strategy = strategy;
+      fo.gauge = gauge;
+      Result<ClockFit> a = FitClocks(**model_small, pairs_small, fo);
+      Result<ClockFit> b = FitClocks(**model_big, pairs_big, fo);
+      ASSERT_TRUE(a.ok() && b.ok());
+      for (int32_t d = 0; d < small->receivers.size(); ++d) {
+        for (int slot : {ClockModel::kOffset, ClockModel::kSkew}) {
+          const double x = a->values.value(d, slot);
+          EXPECT_NEAR(b->values.value(d, slot), x,
+                      1e-9 * std::max(1.0, std::abs(x)))
+              << d << " " << slot;
+        }
+      }
+      EXPECT_NEAR(b->rms_residual, a->rms_residual, 1e-9 * a->rms_residual);
+    }
+  }
+  // And against the truth: the offsets are the simulated ms, not rounding.
+  Result<ClockFit> fit = FitClocks(**model_big, pairs_big, {});
+  ASSERT_TRUE(fit.ok());
+  EXPECT_LT(fit->rms_residual, 2 * o.jitter_ns);
+}
+
 // RMS over the clocks of the error of the relative offset (at each clock's
 // centre, clock c0 as global time) against the truth.
 double OffsetErrorRms(const Problem& p, const ClockFit& fit) {

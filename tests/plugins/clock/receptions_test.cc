@@ -1,57 +1,12 @@
-// Parsing reception files: exact large timestamps, delays, and bad input
-// named by file:line:column.
+// Reading reception files: exact times, delays and truths in any notation,
+// and bad input named by file:line:column (the number parser itself:
+// exact_time_test.cc).
 #include "clock/receptions.h"
 
 #include <gtest/gtest.h>
 
 namespace macrocal::clock {
 namespace {
-
-TEST(ParseExactTime, KeepsSubNanosecondDigitsOfTimestampsNear1e13) {
-  Result<ExactTime> a = ParseExactTime("9999999999999.123456", "f:2:3", "time");
-  ASSERT_TRUE(a.ok()) << a.status().message();
-  EXPECT_EQ(a->whole, 9999999999999);
-  EXPECT_NEAR(a->fraction, 0.123456, 1e-15);
-  Result<ExactTime> b = ParseExactTime("9999999999998.999999", "f:2:3", "time");
-  ASSERT_TRUE(b.ok());
-  // One double would round both to a multiple of 2^-9 ns ≈ 0.002 ns.
-  EXPECT_NEAR(a->Minus(*b), 0.123457, 1e-12);
-  const double via_double = 9999999999999.123456 - 9999999999998.999999;
-  EXPECT_GT(std::abs(via_double - 0.123457), 1e-5);
-}
-
-TEST(ParseExactTime, SignsExponentsAndErrors) {
-  Result<ExactTime> n = ParseExactTime("-2.25", "w", "time");
-  ASSERT_TRUE(n.ok());
-  EXPECT_EQ(n->whole, -3);
-  EXPECT_DOUBLE_EQ(n->fraction, 0.75);
-  Result<ExactTime> e = ParseExactTime("1.5e3", "w", "time");
-  ASSERT_TRUE(e.ok());
-  EXPECT_EQ(e->whole, 1500);
-  EXPECT_EQ(e->fraction, 0.0);
-  Result<ExactTime> dot = ParseExactTime(".5", "w", "time");
-  ASSERT_TRUE(dot.ok());
-  EXPECT_EQ(dot->whole, 0);
-  for (const char* bad :
-       {"", "12a", "1.2.3", "-", ".", "nan", "1234567890123456789012"}) {
-    Result<ExactTime> r = ParseExactTime(bad, "file.csv:4:3 (time)", "time");
-    ASSERT_FALSE(r.ok()) << bad;
-    EXPECT_EQ(r.status().code(), StatusCode::kInvalidInput);
-    EXPECT_NE(r.status().message().find("file.csv:4:3 (time)"),
-              std::string::npos)
-        << r.status().message();
-  }
-}
-
-TEST(ExactTime, PlusRenormalises) {
-  const ExactTime t{100, 0.25};
-  const ExactTime u = t.Plus(-0.5);
-  EXPECT_EQ(u.whole, 99);
-  EXPECT_DOUBLE_EQ(u.fraction, 0.75);
-  const ExactTime v = t.Plus(1234.875);
-  EXPECT_EQ(v.whole, 1335);
-  EXPECT_DOUBLE_EQ(v.fraction, 0.125);
-}
 
 Result<Receptions> Read(const std::string& text) {
   Result<CsvTable> t = CsvTable::Parse(text, "rx.csv");
@@ -69,12 +24,11 @@ TEST(ReadReceptions, ReadsEventsDelaysWeightsAndTruth) {
   EXPECT_EQ(r->size(), 3);
   EXPECT_EQ(r->num_events(), 2);
   EXPECT_EQ(r->receivers.size(), 2);
-  EXPECT_EQ(r->time[0].whole, 8605078022);
-  EXPECT_NEAR(r->time[0].fraction, 0.73, 1e-9);
+  EXPECT_EQ(r->time[0], (ExactTime{8605078022, 730000000000000000}));
   EXPECT_NEAR(r->time[1].Minus(r->time[0]), 8605380494.960 - 8605078022.73,
               1e-5);
   EXPECT_DOUBLE_EQ(r->weight_of(1), 2.0);
-  EXPECT_NEAR(r->truth[2].fraction, 0.5, 0);
+  EXPECT_EQ(r->truth[2], (ExactTime{8605078100, 500000000000000000}));
   const auto centres = MedianCentres(*r);
   EXPECT_EQ(centres[1], 8605380494);
 }
@@ -97,10 +51,54 @@ TEST(ReadReceptions, BadInputNamesFileLineAndColumn) {
               "must be > 0");
   ExpectError("event,receiver,time,delay\ne1,a,1,nan\ne1,b,2,0\n", "rx.csv:2:4",
               "not finite");
+  ExpectError("event,receiver,time,truth\ne1,a,1,2\ne1,b,2,1e20\n",
+              "rx.csv:3:4", "out of range");
   ExpectError("event,receiver\ne1,a\n", "rx.csv:1", "missing column 'time'");
   ExpectError("event,receiver,time\ne1,,1\n", "rx.csv:2:2", "empty receiver");
   ExpectError("event,receiver,time\ne1,a,1\ne2,b,2\n", "rx.csv",
               "no event is heard by two receivers");
+}
+
+TEST(ReadReceptions, UnixNanosecondTimesDelaysAndTruthsAreExactInAnyNotation) {
+  // The same times as digits and in exponent form; delays subtracted
+  // exactly (a double holds 1.7e18 only to 256 ns).
+  Result<Receptions> digits = Read(
+      "event,receiver,time,delay,truth\n"
+      "e1,a,1700000000000000000,300871.135,1699999999999000000.5\n"
+      "e1,b,1700000000000000100.25,1e-3,1699999999999000000.5\n");
+  Result<Receptions> exponents = Read(
+      "event,receiver,time,delay,truth\n"
+      "e1,a,1.7e18,3.00871135e5,1.6999999999990000005e18\n"
+      "e1,b,1.70000000000000010025E+18,0.001,16999999999990000005e-1\n");
+  ASSERT_TRUE(digits.ok()) << digits.status().message();
+  ASSERT_TRUE(exponents.ok()) << exponents.status().message();
+  EXPECT_EQ(digits->time[0],
+            (ExactTime{1699999999999699128, 865000000000000000}));
+  EXPECT_EQ(digits->time[1],
+            (ExactTime{1700000000000000100, 249000000000000000}));
+  EXPECT_EQ(digits->truth[0],
+            (ExactTime{1699999999999000000, 500000000000000000}));
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(exponents->time[i], digits->time[i]) << i;
+    EXPECT_EQ(exponents->truth[i], digits->truth[i]) << i;
+  }
+  EXPECT_EQ(MedianCentres(*digits)[1], 1700000000000000100);
+}
+
+TEST(ReadReceptions, RefusesTimesWhoseDifferencesWouldNotFitInt64) {
+  // Each time alone is an int64; their difference (what the model forms) is
+  // not.
+  ExpectError(
+      "event,receiver,time\ne1,a,-9000000000000000000\n"
+      "e1,b,9000000000000000000\n",
+      "rx.csv:3:3", "away from the time or truth on line 2");
+  ExpectError("event,receiver,time,truth\ne1,a,-5e18,0\ne1,b,0,5e18\n",
+              "rx.csv:3:4", "away from the time or truth on line 2");
+  // time − delay beyond int64.
+  ExpectError(
+      "event,receiver,time,delay\ne1,a,-9223372036854775808,1\n"
+      "e1,b,0,0\n",
+      "rx.csv:2:4", "minus delay");
 }
 
 }  // namespace
