@@ -93,14 +93,27 @@ Result<Receptions> ReadReceptions(const CsvTable& table,
     }
     auto [it, fresh] = event_index.emplace(
         std::string(ev), static_cast<int32_t>(r.event_names.size()));
-    if (fresh) r.event_names.emplace_back(ev);
+    if (fresh) {
+      if (const char* why = InvalidDeviceId(ev)) {
+        return InvalidInput(table.Where(row, *ce) + ": event id " +
+                            QuotedForMessage(ev) + " " + why);
+      }
+      r.event_names.emplace_back(ev);
+    }
     const int32_t e = it->second;
-    const int32_t d = r.receivers.Intern(std::string(rx));
+    const int32_t known = r.receivers.size();
+    const int32_t d = r.receivers.Intern(rx);
+    if (d >= known) {
+      if (const char* why = InvalidDeviceId(rx)) {
+        return InvalidInput(table.Where(row, *cr) + ": receiver id " +
+                            QuotedForMessage(rx) + " " + why);
+      }
+    }
     const int64_t key = (static_cast<int64_t>(e) << 32) | d;
     if (auto [s, ok] = seen.emplace(key, row); !ok) {
-      return InvalidInput(table.Where(row, *cr) + ": receiver '" +
-                          std::string(rx) + "' is listed twice for event '" +
-                          std::string(ev) + "' (first on line " +
+      return InvalidInput(table.Where(row, *cr) + ": receiver " +
+                          QuotedForMessage(rx) + " is listed twice for event " +
+                          QuotedForMessage(ev) + " (first on line " +
                           std::to_string(table.LineNumber(s->second)) + ")");
     }
     const std::string_view time_text = table.Field(row, *ct);
