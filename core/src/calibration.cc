@@ -232,22 +232,22 @@ class StageSolver {
     int32_t unknown;
     int32_t component;
     bool normalize;  // under sum-to-zero: no user hold or prior in it
+    std::vector<size_t> holds;  // indices into holds_ of its parameters
   };
   // [scale-gauge] The model's NormalizeGauge on one component, then every
   // parameter held there (Removal::kHeld) moved back to its held value along
   // its null direction, so that a held value is the value reported and no
   // prediction changes.
-  void MapToCanonicalGauge(const std::vector<int32_t>& devices,
-                           ParameterValues* values) const;
+  void MapToCanonicalGauge(const ScalePin& pin, ParameterValues* values) const;
   std::vector<ScalePin> scale_pins_;
-  // Per scale pin under sum-to-zero: its component's estimated unknowns and
-  // the index of their first unit product C·e_j in the covariance request
+  // Per scale pin under sum-to-zero: its component's estimated unknowns
+  // (ordered by compact index) and the covariance block requested over them
   // (−1: too large for a dense covariance).
   struct ScaleCovariance {
     size_t pin;
     std::vector<int32_t> unknowns;  // estimated unknowns of the component
-    std::vector<int32_t> columns;   // their compact indices
-    int64_t first_product = -1;
+    std::vector<int32_t> columns;   // their compact indices, increasing
+    int64_t block = -1;
   };
   std::vector<ScaleCovariance> scale_covariance_;
   size_t direction_products_ = 0;  // products for the linear directions
@@ -1117,8 +1117,18 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         cg.directions.push_back(g->description);
         cg.pinned.push_back(UnknownName(u) + " = " +
                             FormatNumber(CurrentValue(u)));
-        scale_pins_.push_back(
-            {devices, u, static_cast<int32_t>(c), !user_fixed});
+        ScalePin pin{devices, u, static_cast<int32_t>(c), !user_fixed, {}};
+        for (int32_t d : devices) {
+          for (const Hold* h : holds_of[d])
+            pin.holds.push_back(h - holds_.data());
+        }
+        if (has_shared) {
+          for (const Hold* h : holds_of[num_devices_]) {
+            pin.holds.push_back(h - holds_.data());
+          }
+        }
+        std::sort(pin.holds.begin(), pin.holds.end());
+        scale_pins_.push_back(std::move(pin));
         break;
       }
     }
@@ -1478,7 +1488,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       }
       SetValue(pin.unknown, CurrentValue(pin.unknown),
                ParameterStatus::kEstimated);
-      MapToCanonicalGauge(pin.devices, &values_);
+      MapToCanonicalGauge(pin, &values_);
     }
     for (size_t g = 0; g < outcome.gauge.size(); ++g) {
       ComponentGauge& cg = outcome.gauge[g];
@@ -1584,27 +1594,31 @@ CovarianceRequest StageSolver::UncertaintyRequest(
   }
   direction_products_ = request.products.size();
   // Scale gauges under sum-to-zero: the whole covariance of the component
-  // (small networks only), one unit product per estimated unknown.
+  // (small networks only), one block over its estimated unknowns.
   constexpr size_t kMaxDenseUnknowns = 2000;
   scale_covariance_.clear();
-  if (options_.gauge == GaugePolicy::kSumToZero) {
+  if (options_.gauge == GaugePolicy::kSumToZero && !scale_pins_.empty()) {
+    std::vector<int32_t> pin_of(num_devices_, -1);
     for (size_t p = 0; p < scale_pins_.size(); ++p) {
-      if (!scale_pins_[p].normalize) continue;  // stays pinned
-      ScaleCovariance sc;
-      sc.pin = p;
-      std::vector<uint8_t> in_component(num_devices_, 0);
-      for (int32_t d : scale_pins_[p].devices) in_component[d] = 1;
-      for (int32_t u = 0; u < mapping_.num_unknowns(); ++u) {
-        const int32_t owner = mapping_.owner(u);
-        if (compact[u] < 0 || owner < 0 || !in_component[owner]) continue;
-        sc.unknowns.push_back(u);
-        sc.columns.push_back(compact[u]);
+      for (int32_t d : scale_pins_[p].devices) {
+        pin_of[d] = static_cast<int32_t>(p);
       }
-      if (sc.columns.size() <= kMaxDenseUnknowns) {
-        sc.first_product = static_cast<int64_t>(request.products.size());
-        for (int32_t j : sc.columns) request.products.push_back({{j, 1.0}});
+      scale_covariance_.push_back({p, {}, {}, -1});
+    }
+    // Unknowns in increasing order have increasing compact indices.
+    for (int32_t u = 0; u < mapping_.num_unknowns(); ++u) {
+      const int32_t owner = mapping_.owner(u);
+      if (compact[u] < 0 || owner < 0 || pin_of[owner] < 0) continue;
+      ScaleCovariance& sc = scale_covariance_[pin_of[owner]];
+      sc.unknowns.push_back(u);
+      sc.columns.push_back(compact[u]);
+    }
+    for (ScaleCovariance& sc : scale_covariance_) {
+      if (sc.columns.empty() || sc.columns.size() > kMaxDenseUnknowns) {
+        continue;
       }
-      scale_covariance_.push_back(std::move(sc));
+      sc.block = static_cast<int64_t>(request.blocks.size());
+      request.blocks.push_back(sc.columns);
     }
   }
   return request;
@@ -1757,7 +1771,7 @@ void StageSolver::StoreScaleGaugeUncertainty(const CovarianceResult& cofactor,
         }
       }
     };
-    if (sc.first_product < 0) {
+    if (sc.block < 0) {
       for (int32_t d : devices) clear(d);
       notes_.push_back(
           "uncertainty: a component of " + std::to_string(devices.size()) +
@@ -1768,10 +1782,10 @@ void StageSolver::StoreScaleGaugeUncertainty(const CovarianceResult& cofactor,
     // Σ over the component's estimated unknowns (reference gauge, pinned
     // scale), then J by differences of NormalizeGauge at the reported point.
     const int m = static_cast<int>(sc.columns.size());
+    const std::vector<double>& block = cofactor.block[sc.block];
     Eigen::MatrixXd sigma(m, m);
     for (int j = 0; j < m; ++j) {
-      const std::vector<double>& col = cofactor.product[sc.first_product + j];
-      for (int k = 0; k < m; ++k) sigma(k, j) = col[sc.columns[k]];
+      for (int k = 0; k < m; ++k) sigma(k, j) = block[k * m + j];
     }
     // Rows of J: every (device, slot) of the component.
     std::vector<std::pair<int32_t, int>> rows;
@@ -1780,22 +1794,33 @@ void StageSolver::StoreScaleGaugeUncertainty(const CovarianceResult& cofactor,
     }
     Eigen::MatrixXd jac =
         Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()), m);
+    // Perturbed in place and restored: the map only touches the
+    // component's devices, so the cost stays that of the component.
+    std::vector<double> reported(rows.size());
+    for (size_t r = 0; r < rows.size(); ++r) {
+      reported[r] = values_.value(rows[r].first, rows[r].second);
+    }
+    const auto restore = [&] {
+      for (size_t r = 0; r < rows.size(); ++r) {
+        values_.value(rows[r].first, rows[r].second) = reported[r];
+      }
+    };
     for (int j = 0; j < m; ++j) {
       const int32_t u = sc.unknowns[j];
       const double x = CurrentValue(u);
       const double h = 1e-6 * (1.0 + std::abs(x));
-      ParameterValues moved = values_;
       for (const int64_t* key = mapping_.members_begin(u);
            key != mapping_.members_end(u); ++key) {
-        moved.value(static_cast<int32_t>(*key / slots),
-                    static_cast<int>(*key % slots)) += h;
+        values_.value(static_cast<int32_t>(*key / slots),
+                      static_cast<int>(*key % slots)) += h;
       }
-      MapToCanonicalGauge(devices, &moved);
+      MapToCanonicalGauge(scale_pins_[sc.pin], &values_);
       for (size_t r = 0; r < rows.size(); ++r) {
         const auto [d, a] = rows[r];
         jac(static_cast<Eigen::Index>(r), j) =
-            (moved.value(d, a) - values_.value(d, a)) / h;
+            (values_.value(d, a) - reported[r]) / h;
       }
+      restore();
     }
     const Eigen::MatrixXd cov = s2 * jac * sigma * jac.transpose();
     for (size_t r = 0; r < rows.size(); ++r) {
@@ -1824,27 +1849,27 @@ void StageSolver::StoreScaleGaugeUncertainty(const CovarianceResult& cofactor,
 
 // [scale-gauge] NormalizeGauge, then the held parameters back (see the
 // declaration).
-void StageSolver::MapToCanonicalGauge(const std::vector<int32_t>& devices,
+void StageSolver::MapToCanonicalGauge(const ScalePin& pin,
                                       ParameterValues* values) const {
   const auto first_key = [&](int32_t u) {
     const int64_t key = *mapping_.members_begin(u);
     return std::pair<int32_t, int>(static_cast<int32_t>(key / num_slots_),
                                    static_cast<int>(key % num_slots_));
   };
-  std::vector<double> held(holds_.size());
-  for (size_t h = 0; h < holds_.size(); ++h) {
-    const auto [d, s] = first_key(holds_[h].unknown);
-    held[h] = values->value(d, s);
+  std::vector<double> held(pin.holds.size());
+  for (size_t i = 0; i < pin.holds.size(); ++i) {
+    const auto [d, s] = first_key(holds_[pin.holds[i]].unknown);
+    held[i] = values->value(d, s);
   }
-  model_.NormalizeGauge(devices, values);
+  model_.NormalizeGauge(pin.devices, values);
   // In order: a later hold's direction does not move an earlier held
   // parameter (AnalyseLocalIdentifiability and HoldSharedAgainstDevices
   // make them so), so each stays where it is put.
-  for (size_t h = 0; h < holds_.size(); ++h) {
-    const Hold& hold = holds_[h];
+  for (size_t i = 0; i < pin.holds.size(); ++i) {
+    const Hold& hold = holds_[pin.holds[i]];
     const int32_t u = hold.unknown;
     const auto [hd, hs] = first_key(u);
-    const double moved = values->value(hd, hs) - held[h];
+    const double moved = values->value(hd, hs) - held[i];
     if (moved == 0.0) continue;
     double zu = 0;
     for (const auto& [v, z] : hold.null_direction) {
@@ -1863,7 +1888,7 @@ void StageSolver::MapToCanonicalGauge(const std::vector<int32_t>& devices,
     for (const int64_t* k = mapping_.members_begin(u);
          k != mapping_.members_end(u); ++k) {
       values->value(static_cast<int32_t>(*k / num_slots_),
-                    static_cast<int>(*k % num_slots_)) = held[h];
+                    static_cast<int>(*k % num_slots_)) = held[i];
     }
   }
 }
