@@ -79,11 +79,7 @@ double ParameterUncertainty::Correlation(int32_t device, int a, int b) const {
 }
 
 int Model::SlotIndex(const std::string& parameter_name) const {
-  const auto& specs = parameters();
-  for (size_t s = 0; s < specs.size(); ++s) {
-    if (specs[s].name == parameter_name) return static_cast<int>(s);
-  }
-  return -1;
+  return FindParameter(parameters(), parameter_name);
 }
 
 }  // namespace macrocal

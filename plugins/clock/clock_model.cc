@@ -244,11 +244,11 @@ Result<std::unique_ptr<ClockModel>> BuildClockModel(
   // every centre difference are exact.
   int64_t lo = std::numeric_limits<int64_t>::max();
   int64_t hi = std::numeric_limits<int64_t>::min();
-  for (const ExactTime& t : receptions.time) {
+  for (const ExactNumber& t : receptions.time) {
     lo = std::min(lo, t.whole);
     hi = std::max(hi, t.whole);
   }
-  for (const ExactTime& t : receptions.truth) {
+  for (const ExactNumber& t : receptions.truth) {
     lo = std::min(lo, t.whole);
     hi = std::max(hi, t.whole);
   }
@@ -269,7 +269,7 @@ Result<std::unique_ptr<ClockModel>> BuildClockModel(
 }
 
 double CorrectionAt(const ParameterValues& values, int32_t d, int64_t centre,
-                    const ExactTime& t) {
+                    const ExactNumber& t) {
   return values.value(d, ClockModel::kOffset) +
          ClockModel::kPpm * values.value(d, ClockModel::kSkew) *
              t.Minus(centre);

@@ -110,7 +110,7 @@ Result<std::unique_ptr<ClockModel>> BuildClockModel(
 
 // The global time by clock d at local time t under `values`.
 double CorrectionAt(const ParameterValues& values, int32_t d, int64_t centre,
-                    const ExactTime& t);
+                    const ExactNumber& t);
 
 }  // namespace macrocal::clock
 

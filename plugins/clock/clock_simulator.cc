@@ -8,9 +8,9 @@
 
 namespace macrocal::clock {
 
-std::string FormatTime(const ExactTime& t) {
+std::string FormatTime(const ExactNumber& t) {
   // whole + fraction with the fraction rounded to 4 decimals.
-  constexpr int64_t kPerDecimal = ExactTime::kAttoPerUnit / 10000;
+  constexpr int64_t kPerDecimal = ExactNumber::kAttoPerUnit / 10000;
   int64_t whole = t.whole;
   int64_t frac = (t.atto + kPerDecimal / 2) / kPerDecimal;
   if (frac >= 10000) {
@@ -32,16 +32,16 @@ std::string FormatTime(const ExactTime& t) {
 namespace {
 
 // x rounded to 1e-4 (the precision the simulator writes).
-ExactTime Rounded(long double x) {
+ExactNumber Rounded(long double x) {
   const long double w = std::floor(x);
-  ExactTime t;
+  ExactNumber t;
   t.whole = static_cast<int64_t>(w);
   int64_t frac = static_cast<int64_t>(std::round((x - w) * 1e4L));
   if (frac >= 10000) {
     frac = 0;
     ++t.whole;
   }
-  t.atto = frac * (ExactTime::kAttoPerUnit / 10000);
+  t.atto = frac * (ExactNumber::kAttoPerUnit / 10000);
   return t;
 }
 
@@ -94,7 +94,7 @@ Result<ClockSimulation> SimulateClocks(const ClockSimulationOptions& o) {
     const int32_t id = static_cast<int32_t>(r.event_names.size());
     r.event_names.push_back("b" + std::to_string(ev.broadcaster) + "e" +
                             std::to_string(e));
-    const ExactTime truth = Rounded(ev.time);
+    const ExactNumber truth = Rounded(ev.time);
     for (int i = 0; i < o.clocks; ++i) {
       if (std::abs(sim.position[i] - (ev.broadcaster + 0.5)) >= o.range) {
         continue;

@@ -50,7 +50,7 @@ std::string SimulationToCsv(const ClockSimulation& simulation);
 // The true parameters as JSON: per clock offset (ns, at local 0) and skew.
 std::string TrueClocksJson(const ClockSimulation& simulation);
 // Exact decimal text of a time (4 decimals).
-std::string FormatTime(const ExactTime& t);
+std::string FormatTime(const ExactNumber& t);
 
 }  // namespace macrocal::clock
 

@@ -14,7 +14,7 @@ namespace {
 class TimeSpan {
  public:
   // Fails naming `where` when `t` is too far from an earlier time.
-  Status Add(const ExactTime& t, const std::string& where,
+  Status Add(const ExactNumber& t, const std::string& where,
              std::string_view what, std::string_view text, int64_t line) {
     if (line_lo_ < 0) {
       lo_ = hi_ = t.whole;
@@ -117,15 +117,15 @@ Result<Receptions> ReadReceptions(const CsvTable& table,
                           std::to_string(table.LineNumber(s->second)) + ")");
     }
     const std::string_view time_text = table.Field(row, *ct);
-    Result<ExactTime> t =
-        ParseExactTime(time_text, table.Where(row, *ct), "time");
+    Result<ExactNumber> t =
+        ParseExactNumber(time_text, table.Where(row, *ct), "time");
     if (!t.ok()) return t.status();
-    ExactTime time = *t;
+    ExactNumber time = *t;
     const int64_t line = table.LineNumber(row);
     if (c_delay >= 0) {
       const std::string_view delay_text = table.Field(row, c_delay);
-      Result<ExactTime> delay =
-          ParseExactTime(delay_text, table.Where(row, c_delay), "delay");
+      Result<ExactNumber> delay =
+          ParseExactNumber(delay_text, table.Where(row, c_delay), "delay");
       if (!delay.ok()) return delay.status();
       if (!Subtract(*t, *delay, &time)) {
         return InvalidInput(table.Where(row, c_delay) + ": time " +
@@ -143,8 +143,8 @@ Result<Receptions> ReadReceptions(const CsvTable& table,
     }
     if (c_truth >= 0) {
       const std::string_view truth_text = table.Field(row, c_truth);
-      Result<ExactTime> truth =
-          ParseExactTime(truth_text, table.Where(row, c_truth), "truth");
+      Result<ExactNumber> truth =
+          ParseExactNumber(truth_text, table.Where(row, c_truth), "truth");
       if (!truth.ok()) return truth.status();
       if (Status s = span.Add(*truth, table.Where(row, c_truth), "truth",
                               truth_text, line);

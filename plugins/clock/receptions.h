@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "clock/exact_time.h"
+#include "macrocal/exact_number.h"
 #include "macrocal/csv_table.h"
 #include "macrocal/device_registry.h"
 #include "macrocal/status.h"
@@ -47,8 +47,8 @@ struct Receptions {
   // One entry per reception (input row order).
   std::vector<int32_t> event;
   std::vector<int32_t> receiver;
-  std::vector<ExactTime> time;   // local time, delay already subtracted
-  std::vector<ExactTime> truth;  // empty when there is no truth column
+  std::vector<ExactNumber> time;   // local time, delay already subtracted
+  std::vector<ExactNumber> truth;  // empty when there is no truth column
   std::vector<double> weight;    // empty when every weight is 1
   std::vector<int64_t> input_row;
 

@@ -57,6 +57,15 @@ struct ParameterSpec {
   bool hold_first = false;
 };
 
+// The index of the parameter named `name` in `specs`, or -1.
+inline int FindParameter(const std::vector<ParameterSpec>& specs,
+                         const std::string& name) {
+  for (size_t s = 0; s < specs.size(); ++s) {
+    if (specs[s].name == name) return static_cast<int>(s);
+  }
+  return -1;
+}
+
 struct GaugeDirection {
   std::string description;           // e.g. "tx_bias + c, rx_bias − c"
   std::vector<double> coefficients;  // one per slot

@@ -338,7 +338,7 @@ Problem WithSingleReceptionClock() {
        {std::pair<int32_t, int64_t>{0, 0}, {c99, 436}}) {
     r.event.push_back(zz);
     r.receiver.push_back(clock);
-    ExactTime t = r.time[first_c0];
+    ExactNumber t = r.time[first_c0];
     t.whole += late;
     r.time.push_back(t);
     r.truth.push_back(r.truth[first_c0]);
@@ -516,8 +516,8 @@ TEST(ClockFit, TimesShiftedBy1p7e18NanosecondsGiveTheSameParameters) {
   Result<ClockSimulation> sim = SimulateClocks(o);
   ASSERT_TRUE(sim.ok()) << sim.status().message();
   ClockSimulation shifted = *sim;
-  for (ExactTime& t : shifted.receptions.time) t.whole += kShift;
-  for (ExactTime& t : shifted.receptions.truth) t.whole += kShift;
+  for (ExactNumber& t : shifted.receptions.time) t.whole += kShift;
+  for (ExactNumber& t : shifted.receptions.truth) t.whole += kShift;
   ASSERT_NE(SimulationToCsv(shifted).find(",17000050"), std::string::npos);
   Result<Receptions> small = RoundTrip(*sim), big = RoundTrip(shifted);
   ASSERT_TRUE(small.ok()) << small.status().message();

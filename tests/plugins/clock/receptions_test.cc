@@ -24,11 +24,11 @@ TEST(ReadReceptions, ReadsEventsDelaysWeightsAndTruth) {
   EXPECT_EQ(r->size(), 3);
   EXPECT_EQ(r->num_events(), 2);
   EXPECT_EQ(r->receivers.size(), 2);
-  EXPECT_EQ(r->time[0], (ExactTime{8605078022, 730000000000000000}));
+  EXPECT_EQ(r->time[0], (ExactNumber{8605078022, 730000000000000000}));
   EXPECT_NEAR(r->time[1].Minus(r->time[0]), 8605380494.960 - 8605078022.73,
               1e-5);
   EXPECT_DOUBLE_EQ(r->weight_of(1), 2.0);
-  EXPECT_EQ(r->truth[2], (ExactTime{8605078100, 500000000000000000}));
+  EXPECT_EQ(r->truth[2], (ExactNumber{8605078100, 500000000000000000}));
   const auto centres = MedianCentres(*r);
   EXPECT_EQ(centres[1], 8605380494);
 }
@@ -73,11 +73,11 @@ TEST(ReadReceptions, UnixNanosecondTimesDelaysAndTruthsAreExactInAnyNotation) {
   ASSERT_TRUE(digits.ok()) << digits.status().message();
   ASSERT_TRUE(exponents.ok()) << exponents.status().message();
   EXPECT_EQ(digits->time[0],
-            (ExactTime{1699999999999699128, 865000000000000000}));
+            (ExactNumber{1699999999999699128, 865000000000000000}));
   EXPECT_EQ(digits->time[1],
-            (ExactTime{1700000000000000100, 249000000000000000}));
+            (ExactNumber{1700000000000000100, 249000000000000000}));
   EXPECT_EQ(digits->truth[0],
-            (ExactTime{1699999999999000000, 500000000000000000}));
+            (ExactNumber{1699999999999000000, 500000000000000000}));
   for (int i = 0; i < 2; ++i) {
     EXPECT_EQ(exponents->time[i], digits->time[i]) << i;
     EXPECT_EQ(exponents->truth[i], digits->truth[i]) << i;

@@ -1,10 +1,12 @@
-#include "clock/exact_time.h"
+#include "macrocal/exact_number.h"
 
+#include <cmath>
 #include <limits>
+#include <string>
 
 #include "macrocal/device_registry.h"
 
-namespace macrocal::clock {
+namespace macrocal {
 namespace {
 
 constexpr uint64_t kInt64Max =
@@ -50,7 +52,7 @@ bool LooksNonFinite(std::string_view rest) {
 
 }  // namespace
 
-double ExactTime::Minus(const ExactTime& other) const {
+double ExactNumber::Minus(const ExactNumber& other) const {
   int64_t dw = 0;
   // Integers below 2^64 in magnitude are exact in a long double (64-bit
   // mantissa), so even an int64 overflow is subtracted exactly.
@@ -63,11 +65,59 @@ double ExactTime::Minus(const ExactTime& other) const {
       whole_difference + static_cast<long double>(atto - other.atto) * 1e-18L);
 }
 
-bool Subtract(const ExactTime& a, const ExactTime& b, ExactTime* out) {
+ExactNumber ExactNumber::FromDouble(double v) {
+  const double whole = std::floor(v);
+  ExactNumber n{static_cast<int64_t>(whole),
+                static_cast<int64_t>(std::llround((v - whole) * 1e18))};
+  if (n.atto >= kAttoPerUnit) {
+    n.atto -= kAttoPerUnit;
+    ++n.whole;
+  }
+  return n;
+}
+
+ExactNumber ExactNumber::Plus(double d) const {
+  const double whole_part = std::floor(d);
+  const double fraction_part = d - whole_part;  // in [0, 1)
+  ExactNumber n{
+      whole + static_cast<int64_t>(whole_part),
+      atto + static_cast<int64_t>(std::llround(fraction_part * 1e18))};
+  while (n.atto >= kAttoPerUnit) {
+    n.atto -= kAttoPerUnit;
+    ++n.whole;
+  }
+  return n;
+}
+
+std::string FormatExactNumber(const ExactNumber& n) {
+  // A negative number with a fraction is −(|whole| − 1) − (1 − fraction).
+  const bool negative = n.whole < 0;
+  uint64_t integer;
+  int64_t atto = n.atto;
+  if (!negative) {
+    integer = static_cast<uint64_t>(n.whole);
+  } else if (atto == 0) {
+    integer = 0 - static_cast<uint64_t>(n.whole);
+  } else {
+    integer = 0 - static_cast<uint64_t>(n.whole) - 1;
+    atto = ExactNumber::kAttoPerUnit - atto;
+  }
+  std::string out = negative ? "-" : "";
+  out += std::to_string(integer);
+  if (atto != 0) {
+    std::string digits = std::to_string(atto);
+    digits.insert(0, static_cast<size_t>(ExactNumber::kFractionDigits) - digits.size(), '0');
+    while (digits.back() == '0') digits.pop_back();
+    out += "." + digits;
+  }
+  return out;
+}
+
+bool Subtract(const ExactNumber& a, const ExactNumber& b, ExactNumber* out) {
   int64_t atto = a.atto - b.atto;
   int64_t borrow = 0;
   if (atto < 0) {
-    atto += ExactTime::kAttoPerUnit;
+    atto += ExactNumber::kAttoPerUnit;
     borrow = 1;
   }
   int64_t whole = 0;
@@ -75,13 +125,13 @@ bool Subtract(const ExactTime& a, const ExactTime& b, ExactTime* out) {
       __builtin_sub_overflow(whole, borrow, &whole)) {
     return false;
   }
-  *out = ExactTime{whole, atto};
+  *out = ExactNumber{whole, atto};
   return true;
 }
 
-Result<ExactTime> ParseExactTime(std::string_view text,
-                                 const std::string& where,
-                                 std::string_view what) {
+Result<ExactNumber> ParseExactNumber(std::string_view text,
+                                     const std::string& where,
+                                     std::string_view what) {
   const auto bad = [&](const std::string& why) -> Status {
     return InvalidInput(where + ": " + std::string(what) + " " +
                         QuotedForMessage(text) + " " + why);
@@ -128,7 +178,7 @@ Result<ExactTime> ParseExactTime(std::string_view text,
                            text.substr(frac_begin, frac_end - frac_begin));
   int64_t first = 0;  // first nonzero digit
   while (first < digits.size() && digits[first] == 0) ++first;
-  if (first == digits.size()) return ExactTime{};  // zero, "-0" included
+  if (first == digits.size()) return ExactNumber{};  // zero, "-0" included
   int64_t last = digits.size();  // one past the last nonzero digit
   while (digits[last - 1] == 0) --last;
   const int64_t point = digits.integer_size() + exponent;
@@ -145,34 +195,34 @@ Result<ExactTime> ParseExactTime(std::string_view text,
     integer = integer * 10 + static_cast<uint64_t>(digit(k));
   }
   int64_t atto = 0;
-  for (int64_t j = 0; j < ExactTime::kFractionDigits; ++j) {
+  for (int64_t j = 0; j < ExactNumber::kFractionDigits; ++j) {
     atto = atto * 10 + digit(point + j);
   }
   // Digits beyond the 18th after the point: to the nearest, ties to even.
-  const int64_t rounding_digit = point + ExactTime::kFractionDigits;
+  const int64_t rounding_digit = point + ExactNumber::kFractionDigits;
   const int rounding = digit(rounding_digit);
   const bool more = last - 1 > rounding_digit;  // a nonzero digit after it
   if (rounding > 5 || (rounding == 5 && (more || (atto & 1) != 0))) {
-    if (++atto == ExactTime::kAttoPerUnit) {
+    if (++atto == ExactNumber::kAttoPerUnit) {
       atto = 0;
       ++integer;  // ≤ 10^19 < 2^64
     }
   }
   if (!negative) {
     if (integer > kInt64Max) return bad(out_of_range);
-    return ExactTime{static_cast<int64_t>(integer), atto};
+    return ExactNumber{static_cast<int64_t>(integer), atto};
   }
   if (atto == 0) {
     if (integer > kTwoTo63) return bad(out_of_range);
     if (integer == kTwoTo63) {
-      return ExactTime{std::numeric_limits<int64_t>::min(), 0};
+      return ExactNumber{std::numeric_limits<int64_t>::min(), 0};
     }
-    return ExactTime{-static_cast<int64_t>(integer), 0};
+    return ExactNumber{-static_cast<int64_t>(integer), 0};
   }
   // −(I + f) = −(I + 1) + (1 − f), which needs I + 1 ≤ 2^63.
   if (integer >= kTwoTo63) return bad(out_of_range);
-  return ExactTime{-static_cast<int64_t>(integer) - 1,
-                   ExactTime::kAttoPerUnit - atto};
+  return ExactNumber{-static_cast<int64_t>(integer) - 1,
+                     ExactNumber::kAttoPerUnit - atto};
 }
 
-}  // namespace macrocal::clock
+}  // namespace macrocal
