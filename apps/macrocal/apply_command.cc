@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/input_file.h"
+#include "macrocal/number_format.h"
 #include "macrocal/output_paths.h"
 #include "macrocal/parameter_file.h"
 #include "macrocal/uncalibrated_rows.h"
@@ -100,7 +101,7 @@ int RunApply(const ApplyArgs& args) {
   for (int64_t r = 0; r < table.num_rows(); ++r) {
     out += table.RawRow(r);
     out += ',';
-    if (std::isfinite(calibrated[r])) out += FormatDouble(calibrated[r]);
+    if (std::isfinite(calibrated[r])) out += FormatShortest(calibrated[r]);
     out += '\n';
   }
   if (Status s = WriteFileAtomically(args.output, out); !s.ok()) {

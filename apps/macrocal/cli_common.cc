@@ -109,10 +109,4 @@ Result<LoadedObservations> LoadObservations(const std::string& path,
   return LoadedObservations{std::move(table).value(), std::move(obs).value()};
 }
 
-std::string FormatDouble(double v) {
-  char buffer[32];
-  auto [end, ec] = std::to_chars(buffer, buffer + sizeof(buffer), v);
-  return std::string(buffer, end);
-}
-
 }  // namespace macrocal::cli

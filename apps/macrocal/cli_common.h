@@ -46,9 +46,6 @@ Result<LoadedObservations> LoadObservations(const std::string& path,
                                             bool require_reference,
                                             bool ignore_reference = false);
 
-// Shortest text that reads back as the same double.
-std::string FormatDouble(double v);
-
 }  // namespace macrocal::cli
 
 #endif  // MACROCAL_APPS_CLI_COMMON_H_

@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/comparison.h"
+#include "macrocal/number_format.h"
 #include "macrocal/output_paths.h"
 #include "macrocal/repeated_observations.h"
 
@@ -40,17 +41,7 @@ nlohmann::ordered_json SummaryJson(const ErrorSummary& s) {
           {"coverage", s.coverage()}};
 }
 
-std::string Percent(double v) {
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.1f %%", 100 * v);
-  return b;
-}
-
-std::string Num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.4g", v);
-  return b;
-}
+std::string Percent(double v) { return FormatFixed(100 * v, 1) + " %"; }
 
 int RunCompare(const CompareArgs& args) {
   const char* cmd = "compare";
@@ -192,14 +183,14 @@ int RunCompare(const CompareArgs& args) {
       }
       std::snprintf(line, sizeof(line), "%-10s %12s %10s %10s",
                     ToString(r.method), Percent(r.train.avg_rel_error).c_str(),
-                    Num(r.train.rmse).c_str(),
-                    Num(r.train.max_abs_error).c_str());
+                    FormatSignificant(r.train.rmse, 4).c_str(),
+                    FormatSignificant(r.train.max_abs_error, 4).c_str());
       out << line;
       if (copt.folds >= 2) {
         std::snprintf(line, sizeof(line), "   | %12s %10s %10s %9s",
                       Percent(r.heldout.avg_rel_error).c_str(),
-                      Num(r.heldout.rmse).c_str(),
-                      Num(r.heldout.max_abs_error).c_str(),
+                      FormatSignificant(r.heldout.rmse, 4).c_str(),
+                      FormatSignificant(r.heldout.max_abs_error, 4).c_str(),
                       Percent(r.heldout.coverage()).c_str());
         out << line;
       }

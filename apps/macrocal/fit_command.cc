@@ -1,7 +1,6 @@
 // macrocal fit: estimate every device's parameters and write them out.
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -13,6 +12,7 @@
 #include "macrocal/atomic_file.h"
 #include "macrocal/calibration.h"
 #include "macrocal/fit_report.h"
+#include "macrocal/number_format.h"
 #include "macrocal/output_paths.h"
 #include "macrocal/parameter_file.h"
 #include "macrocal/repeated_observations.h"
@@ -35,13 +35,6 @@ struct FitArgs {
   std::string aggregate = "none";
   ConstraintFlags constraints;
 };
-
-// Four significant digits, for notes.
-std::string Sig(double v) {
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.4g", v);
-  return b;
-}
 
 int RunFit(const FitArgs& args) {
   const char* cmd = "fit";
@@ -125,8 +118,8 @@ int RunFit(const FitArgs& args) {
         std::to_string(loaded->observations.size()) + " rows became " +
         std::to_string(grouped.observations.size()) +
         " pair observations; median within-pair SD of the readings " +
-        Sig(sd.empty() ? 0.0 : sd[sd.size() / 2]) + " (unit of " +
-        (*model)->columns().value + ")";
+        FormatSignificant(sd.empty() ? 0.0 : sd[sd.size() / 2], 4) +
+        " (unit of " + (*model)->columns().value + ")";
     loaded->observations = std::move(grouped.observations);
   }
   const PairObservations& obs = loaded->observations;
@@ -163,10 +156,10 @@ int RunFit(const FitArgs& args) {
       out += table.RawRow(r);
       out += ',';
       if (std::isfinite(result->residual[r]))
-        out += FormatDouble(result->residual[r]);
+        out += FormatShortest(result->residual[r]);
       out += ',';
       if (std::isfinite(result->robust_weight[r])) {
-        out += FormatDouble(result->robust_weight[r]);
+        out += FormatShortest(result->robust_weight[r]);
       }
       out += '\n';
     }
@@ -180,7 +173,7 @@ int RunFit(const FitArgs& args) {
   if (args.output != "-") {
     std::cerr << "macrocal fit: " << ToString(*method) << " on " << obs.size()
               << " observations, " << obs.devices.size() << " devices; RMS "
-              << "residual " << FormatDouble(result->statistics.rms_residual)
+              << "residual " << FormatShortest(result->statistics.rms_residual)
               << " " << (*model)->residual_unit() << " -> " << args.output
               << "\n";
     for (const std::string& note : result->notes) {

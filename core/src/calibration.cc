@@ -3,7 +3,6 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -11,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "macrocal/number_format.h"
 #include "macrocal/observation_graph.h"
 #include "macrocal/parameter_mapping.h"
 #include "macrocal/robust_loss.h"
@@ -26,12 +26,6 @@ constexpr double kLocalRankTolerance = 1e-10;
 // A declared gauge direction must change predictions by less than this
 // (relative to the unit-scaled columns it moves) or the model is wrong.
 constexpr double kGaugeCheckTolerance = 1e-6;
-
-std::string FormatNumber(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.6g", v);
-  return buffer;
-}
 
 enum class RoleTreatment { kFree, kFixed, kShared };
 
@@ -504,7 +498,7 @@ void StageSolver::AnalyseLocalIdentifiability() {
             (z(p) / norm_[members[g][p]]) / (z(pick) / norm_[u]);
         if (p != pick) {
           combination += " and " + UnknownName(members[g][p]) + " by " +
-                         FormatNumber(ratio);
+                         FormatSignificant(ratio, 6);
         }
       }
       holds_.push_back(std::move(hold));
@@ -514,7 +508,7 @@ void StageSolver::AnalyseLocalIdentifiability() {
                            DeviceOf(u) + ": changing it by 1" + combination +
                            " leaves every prediction unchanged; " +
                            UnknownName(u) + " is held at " +
-                           FormatNumber(CurrentValue(u)));
+                           FormatSignificant(CurrentValue(u), 6));
     }
   }
   HoldSharedAgainstDevices(members, shared_group, group_of, position, gram,
@@ -629,7 +623,7 @@ std::string StageSolver::DescribeNullDirections(
     const size_t listed = std::min<size_t>(moves.size(), 6);
     for (size_t i = 0; i < listed; ++i) {
       d += (i ? ", " : "") + UnknownName(expand[moves[i].second]) + " by " +
-           FormatNumber(moves[i].first);
+           FormatSignificant(moves[i].first, 6);
     }
     if (moves.size() > listed) {
       d += " and " + std::to_string(moves.size() - listed) + " more";
@@ -772,12 +766,13 @@ void StageSolver::HoldSharedAgainstDevices(
         const int32_t v = part.unknowns[a];
         hold.null_direction.emplace_back(v, y(static_cast<Eigen::Index>(a)));
         if (example.empty()) {
-          example = " (for example, changing it by 1 and " + UnknownName(v) +
-                    " by " +
-                    FormatNumber((y(static_cast<Eigen::Index>(a)) / norm_[v]) /
-                                 (z(pick) / norm_[u])) +
-                    ", with the other devices' parameters moved alike, "
-                    "leaves every prediction unchanged)";
+          example =
+              " (for example, changing it by 1 and " + UnknownName(v) + " by " +
+              FormatSignificant((y(static_cast<Eigen::Index>(a)) / norm_[v]) /
+                                    (z(pick) / norm_[u]),
+                                6) +
+              ", with the other devices' parameters moved alike, "
+              "leaves every prediction unchanged)";
         }
       }
     }
@@ -785,7 +780,7 @@ void StageSolver::HoldSharedAgainstDevices(
     hold_notes->push_back("the data cannot separate " + UnknownName(u) +
                           " from the parameters of the individual devices" +
                           example + "; " + UnknownName(u) + " is held at " +
-                          FormatNumber(CurrentValue(u)));
+                          FormatSignificant(CurrentValue(u), 6));
   }
 }
 
@@ -1083,7 +1078,7 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
       if (pick < 0) continue;
       removal_[pick] = Removal::kPinned;
       cg.pinned.push_back(UnknownName(pick) + " = " +
-                          FormatNumber(CurrentValue(pick)));
+                          FormatSignificant(CurrentValue(pick), 6));
       double xp = 0;
       for (const auto& [u, x] : work[i]) {
         if (u == pick) xp = x;
@@ -1116,7 +1111,7 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
         removal_[u] = Removal::kPinned;
         cg.directions.push_back(g->description);
         cg.pinned.push_back(UnknownName(u) + " = " +
-                            FormatNumber(CurrentValue(u)));
+                            FormatSignificant(CurrentValue(u), 6));
         ScalePin pin{devices, u, static_cast<int32_t>(c), !user_fixed, {}};
         for (int32_t d : devices) {
           for (const Hold* h : holds_of[d])
@@ -1227,7 +1222,7 @@ Status StageSolver::ApplyGauge(std::vector<ComponentGauge>* gauge) {
                       "model '" + model_.name() +
                           "' declares a gauge direction that changes its "
                           "predictions (relative change " +
-                          FormatNumber(std::sqrt(change2[i] / size2)) +
+                          FormatSignificant(std::sqrt(change2[i] / size2), 6) +
                           "); this is a bug in the model plugin");
       }
     }
@@ -1475,7 +1470,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
         for (size_t g = 0; g < outcome.gauge.size(); ++g) {
           if (outcome.gauge[g].component == pin.component) {
             kept_pin[g] = UnknownName(pin.unknown) + " = " +
-                          FormatNumber(CurrentValue(pin.unknown));
+                          FormatSignificant(CurrentValue(pin.unknown), 6);
             notes_.push_back(
                 "component " + std::to_string(pin.component) +
                 ": the scale gauge stays at the reference device (" +
@@ -1656,7 +1651,7 @@ void StageSolver::StoreUncertainty(const CovarianceResult& cofactor,
   } else if (statistics.degrees_of_freedom > 0) {
     s2 = statistics.reduced_chi2;
     uncertainty_.scale = "a posteriori: scaled by chi2/dof = " +
-                         FormatNumber(statistics.reduced_chi2);
+                         FormatSignificant(statistics.reduced_chi2, 6);
   } else {
     skip("no degrees of freedom left to estimate the noise level");
     return;
@@ -2043,8 +2038,8 @@ Result<UserConstraints> ResolveUserConstraints(
               return InvalidArgument(
                   "hold: conflicting values for " + specs[t].name + " of '" +
                   obs.devices.name(d) + "' (" +
-                  FormatNumber(values->value(d, t)) + " and " +
-                  FormatNumber(v) + ")" +
+                  FormatSignificant(values->value(d, t), 6) + " and " +
+                  FormatSignificant(v, 6) + ")" +
                   (group.size() > 1
                        ? "; the model ties it to " +
                              specs[group[0] == t ? group[1] : group[0]].name

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "macrocal/calibration.h"
+#include "macrocal/number_format.h"
 
 namespace macrocal {
 namespace {
@@ -12,12 +13,6 @@ std::string Target(const std::string& device, const std::string& parameter) {
          (parameter.empty() ? std::string() : ":" + parameter);
 }
 
-std::string Number(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.6g", v);
-  return buffer;
-}
-
 }  // namespace
 
 Status CalibrationOptions::Validate() const {
@@ -25,7 +20,7 @@ Status CalibrationOptions::Validate() const {
     return InvalidArgument(
         "the robust loss's tuning constant must be a "
         "finite number ≥ 0 (0: the loss's default), not " +
-        Number(loss_tuning));
+        FormatSignificant(loss_tuning, 6));
   }
   if (max_irls_iterations < 1 || max_nonlinear_iterations < 1) {
     return InvalidArgument("iteration limits must be at least 1");
@@ -35,7 +30,7 @@ Status CalibrationOptions::Validate() const {
     if (!(std::abs(h.value) <= kMaxObservationMagnitude)) {
       return InvalidArgument(
           "hold " + Target(h.device, h.parameter) + ": the value " +
-          Number(h.value) +
+          FormatSignificant(h.value, 6) +
           " is not a finite number within ±1e150, the range in which "
           "macrocal can square numbers without overflow");
     }
@@ -43,26 +38,27 @@ Status CalibrationOptions::Validate() const {
   for (const ParameterPrior& p : priors) {
     const std::string what = "prior on " + Target(p.device, p.parameter);
     if (!(std::abs(p.mean) <= kMaxObservationMagnitude)) {
-      return InvalidArgument(what + ": the mean " + Number(p.mean) +
+      return InvalidArgument(what + ": the mean " +
+                             FormatSignificant(p.mean, 6) +
                              " is not a finite number within ±1e150");
     }
     if (!(p.sigma > 0) || !std::isfinite(p.sigma)) {
       return InvalidArgument(what +
                              ": sigma must be a positive finite "
                              "number, not " +
-                             Number(p.sigma));
+                             FormatSignificant(p.sigma, 6));
     }
     // The prior enters as one more observation of weight 1/σ².
     const double weight = 1.0 / (p.sigma * p.sigma);
     if (!std::isfinite(weight)) {
       return InvalidArgument(
-          what + ": sigma " + Number(p.sigma) +
+          what + ": sigma " + FormatSignificant(p.sigma, 6) +
           " is so small that its weight 1/sigma² overflows; a prior that "
           "tight is a hold: hold the parameter at " +
-          Number(p.mean) + " instead");
+          FormatSignificant(p.mean, 6) + " instead");
     }
     if (!(weight > 0)) {
-      return InvalidArgument(what + ": sigma " + Number(p.sigma) +
+      return InvalidArgument(what + ": sigma " + FormatSignificant(p.sigma, 6) +
                              " is so large that the prior carries no "
                              "information (1/sigma² underflows); leave it out");
     }

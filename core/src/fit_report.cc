@@ -1,9 +1,10 @@
 #include "macrocal/fit_report.h"
 
 #include <cmath>
-#include <cstdio>
 #include <map>
 #include <sstream>
+
+#include "macrocal/number_format.h"
 
 namespace macrocal {
 namespace {
@@ -58,12 +59,6 @@ std::string Description(const ComponentGauge& g, const char* policy,
   return out;
 }
 
-std::string Printf(const char* format, double v) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), format, v);
-  return buffer;
-}
-
 }  // namespace
 
 std::vector<std::string> GaugeReportLines(const CalibrationResult& r) {
@@ -114,23 +109,23 @@ std::string FitReportText(const Model& model, const PairObservations& obs,
   for (const std::string& line : GaugeReportLines(r)) out << line << "\n";
   out << "fit: " << st.unknowns << " unknowns, " << st.gauge_constraints
       << " gauge constraints, " << st.degrees_of_freedom
-      << " degrees of freedom, RMS residual " << Printf("%.6g", st.rms_residual)
-      << " " << unit << "\n";
-  out << "chi2 " << Printf("%.6g", st.chi2) << " on " << st.degrees_of_freedom
-      << " degrees of freedom (chi2/dof " << Printf("%.4g", st.reduced_chi2)
-      << ")\n";
+      << " degrees of freedom, RMS residual "
+      << FormatSignificant(st.rms_residual, 6) << " " << unit << "\n";
+  out << "chi2 " << FormatSignificant(st.chi2, 6) << " on "
+      << st.degrees_of_freedom << " degrees of freedom (chi2/dof "
+      << FormatSignificant(st.reduced_chi2, 4) << ")\n";
   if (st.irls_iterations > 0) {
     out << "robust loss " << ToString(r.loss) << ": " << st.irls_iterations
         << " reweighting iterations, robust scale "
-        << Printf("%.4g", st.robust_scale) << " " << unit << ", "
+        << FormatSignificant(st.robust_scale, 4) << " " << unit << ", "
         << st.downweighted << " observations down-weighted below 0.5\n";
   }
   if (!st.backend.empty()) {
     out << "solver: " << st.backend << "; analyse "
-        << Printf("%.3g", st.analyse_seconds) << " s, factor "
-        << Printf("%.3g", st.factor_seconds) << " s ("
-        << Printf("%.3g", st.factor_nonzeros) << " nonzeros), solve "
-        << Printf("%.3g", st.solve_seconds) << " s\n";
+        << FormatSignificant(st.analyse_seconds, 3) << " s, factor "
+        << FormatSignificant(st.factor_seconds, 3) << " s ("
+        << FormatSignificant(st.factor_nonzeros, 3) << " nonzeros), solve "
+        << FormatSignificant(st.solve_seconds, 3) << " s\n";
   }
   if (r.uncertainty.available) {
     out << "uncertainty: value ± one standard error, " << r.uncertainty.scale
@@ -153,10 +148,10 @@ std::string FitReportText(const Model& model, const PairObservations& obs,
         out << "unidentified";
         continue;
       }
-      out << Printf("%.6g", r.values.value(d, slot));
+      out << FormatSignificant(r.values.value(d, slot), 6);
       const double sigma =
           r.uncertainty.available ? r.uncertainty.Sigma(d, slot) : NAN;
-      if (sigma > 0) out << " ± " << Printf("%.2g", sigma);
+      if (sigma > 0) out << " ± " << FormatSignificant(sigma, 2);
       if (status != ParameterStatus::kEstimated) {
         out << " (" << ToString(status) << ")";
       }

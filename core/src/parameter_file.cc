@@ -1,12 +1,12 @@
 #include "macrocal/parameter_file.h"
 
-#include <charconv>
 #include <cmath>
 #include <sstream>
 #include <unordered_map>
 
 #include "macrocal/csv_table.h"
 #include "macrocal/input_file.h"
+#include "macrocal/number_format.h"
 #include "macrocal/observation_graph.h"
 
 namespace macrocal {
@@ -26,12 +26,6 @@ ParameterStatus StatusFromString(const std::string& s, bool* ok) {
   }
   *ok = false;
   return ParameterStatus::kUnidentified;
-}
-
-std::string ShortestDouble(double v) {
-  char buffer[32];
-  auto [end, ec] = std::to_chars(buffer, buffer + sizeof(buffer), v);
-  return std::string(buffer, end);
 }
 
 }  // namespace
@@ -160,13 +154,13 @@ std::string ParametersToCsv(const Model& model, const PairObservations& obs,
       const ParameterStatus st = result.values.status(d, slot);
       out << CsvEscape(obs.devices.name(d)) << ',' << specs[s].name << ',';
       if (st != ParameterStatus::kUnidentified) {
-        out << ShortestDouble(result.values.value(d, slot));
+        out << FormatShortest(result.values.value(d, slot));
       }
       out << ',' << CsvEscape(specs[s].unit) << ',' << ToString(st);
       if (u.available) {
         out << ',';
         if (!std::isnan(u.Sigma(d, slot)))
-          out << ShortestDouble(u.Sigma(d, slot));
+          out << FormatShortest(u.Sigma(d, slot));
       }
       out << '\n';
     }

@@ -1,18 +1,13 @@
 #include "result_checks.h"
 
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <vector>
 
+#include "macrocal/number_format.h"
+
 namespace macrocal {
 namespace {
-
-std::string Number(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%.6g", v);
-  return buffer;
-}
 
 constexpr size_t kShown = 3;
 
@@ -32,7 +27,7 @@ Status CheckFiniteResult(const Model& model, const PairObservations& obs,
       const std::string name = specs[s].name + "[" + obs.devices.name(d) + "]";
       if (result.values.usable(d, s) &&
           !std::isfinite(result.values.value(d, s))) {
-        add(name + " = " + Number(result.values.value(d, s)));
+        add(name + " = " + FormatSignificant(result.values.value(d, s), 6));
       }
       if (u.available && std::isinf(u.Sigma(d, s))) {
         add("the standard error of " + name);
@@ -44,7 +39,8 @@ Status CheckFiniteResult(const Model& model, const PairObservations& obs,
        {std::pair<const char*, double>{"the RMS residual", st.rms_residual},
         {"chi2", st.chi2},
         {"chi2/dof", st.reduced_chi2}}) {
-    if (!std::isfinite(v)) add(std::string(what) + " = " + Number(v));
+    if (!std::isfinite(v))
+      add(std::string(what) + " = " + FormatSignificant(v, 6));
   }
   for (size_t i = 0; i < result.residual.size(); ++i) {
     if (std::isinf(result.residual[i])) {
@@ -102,9 +98,10 @@ void AddPlausibilityNotes(const Model& model, const PairObservations& obs,
   if (spread > 0 && rms > spread) {
     const std::string unit = model.residual_unit();
     result->notes.push_back(
-        "the fit looks implausible: its RMS residual (" + Number(rms) + " " +
-        unit + ") exceeds the spread of the values it is fitted to (" +
-        Number(spread) + " " + unit +
+        "the fit looks implausible: its RMS residual (" +
+        FormatSignificant(rms, 6) + " " + unit +
+        ") exceeds the spread of the values it is fitted to (" +
+        FormatSignificant(spread, 6) + " " + unit +
         "), so the model predicts them worse than their mean would; check "
         "that the model and its units suit these data");
   }

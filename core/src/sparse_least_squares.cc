@@ -9,7 +9,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -19,6 +18,7 @@
 #include <utility>
 
 #include "huge_pages.h"
+#include "macrocal/number_format.h"
 #include "selected_inverse.h"
 
 namespace macrocal {
@@ -348,6 +348,14 @@ std::vector<double> RelativePivots(const cholmod_factor* factor) {
   return pivot;
 }
 
+// Why the covariance is skipped: the factor is larger than the request's
+// limit.
+std::string FactorTooLargeForCovariance(double nonzeros, double limit) {
+  return "the Cholesky factor has " + FormatSignificant(nonzeros, 3) +
+         " entries (limit " + FormatSignificant(limit, 3) +
+         "; uncertainty mode on computes them anyway)";
+}
+
 // Entries of C = D N⁻¹ D, N = L Lᵀ the factorised scaled normal matrix.
 Status ComputeCovariance(const CovarianceRequest& request,
                          const std::vector<double>& scale,
@@ -355,12 +363,8 @@ Status ComputeCovariance(const CovarianceRequest& request,
                          CovarianceResult* out) {
   const Index n = static_cast<Index>(factor->n);
   if (cc->lnz > request.max_factor_nonzeros) {
-    char why[160];
-    std::snprintf(why, sizeof(why),
-                  "the Cholesky factor has %.3g entries (limit %.3g; "
-                  "uncertainty mode on computes them anyway)",
-                  cc->lnz, request.max_factor_nonzeros);
-    out->skipped_because = why;
+    out->skipped_because =
+        FactorTooLargeForCovariance(cc->lnz, request.max_factor_nonzeros);
     return Status::Ok();
   }
   // Products C·b first, with the factor as it is.
@@ -643,12 +647,8 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   bool with_covariance = options.covariance != nullptr;
   if (factor != nullptr && with_covariance &&
       cc->lnz > options.covariance->max_factor_nonzeros) {
-    char why[160];
-    std::snprintf(why, sizeof(why),
-                  "the Cholesky factor has %.3g entries (limit %.3g; "
-                  "uncertainty mode on computes them anyway)",
-                  cc->lnz, options.covariance->max_factor_nonzeros);
-    solution.covariance.skipped_because = why;
+    solution.covariance.skipped_because = FactorTooLargeForCovariance(
+        cc->lnz, options.covariance->max_factor_nonzeros);
     with_covariance = false;
   } else if (factor != nullptr && with_covariance && extra > 0) {
     cholmod_l_free_factor(&factor, cc);

@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <map>
 #include <numeric>
 #include <queue>
 #include <unordered_map>
 
+#include "macrocal/number_format.h"
 #include "macrocal/observation_graph.h"
 
 namespace macrocal::clock {
@@ -311,15 +311,12 @@ Result<ClockFit> FitClocks(const ClockModel& model, const ClockPairs& pairs,
           fit.sigma[static_cast<size_t>(d) * 2 + slot] = s * u.Sigma(d, slot);
         }
       }
-      char note[200];
-      std::snprintf(note, sizeof(note),
-                    "value ± one standard error, noise level %.4g %s from "
-                    "chi2 on %lld degrees of freedom (%lld receptions, %zu "
-                    "events)",
-                    s, model.calibrated_unit().c_str(),
-                    static_cast<long long>(dof),
-                    static_cast<long long>(receptions), pairs_of_event.size());
-      fit.sigma_note = note;
+      fit.sigma_note = "value ± one standard error, noise level " +
+                       FormatSignificant(s, 4) + " " + model.calibrated_unit() +
+                       " from chi2 on " + std::to_string(dof) +
+                       " degrees of freedom (" + std::to_string(receptions) +
+                       " receptions, " + std::to_string(pairs_of_event.size()) +
+                       " events)";
     } else {
       fit.sigma_note =
           u.available ? "no degrees of freedom left" : u.skipped_because;

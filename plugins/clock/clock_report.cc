@@ -4,21 +4,17 @@
 #include <cstdio>
 #include <sstream>
 
+#include "macrocal/number_format.h"
+
 namespace macrocal::clock {
 namespace {
-
-std::string Num(double v, const char* format = "%.6g") {
-  char b[48];
-  std::snprintf(b, sizeof(b), format, v);
-  return b;
-}
 
 std::string Cell(const ParameterValues& v, int32_t d, int slot, double sigma) {
   const ParameterStatus s = v.status(d, slot);
   if (s == ParameterStatus::kUnidentified) return "unidentified";
   std::string text =
-      Num(v.value(d, slot), slot == ClockModel::kOffset ? "%.3f" : "%.6f");
-  if (sigma > 0) text += " ± " + Num(sigma, "%.2g");
+      FormatFixed(v.value(d, slot), slot == ClockModel::kOffset ? 3 : 6);
+  if (sigma > 0) text += " ± " + FormatSignificant(sigma, 2);
   if (s != ParameterStatus::kEstimated) {
     text += std::string(" (") + ToString(s) + ")";
   }
@@ -70,7 +66,8 @@ std::string FitText(const ClockModel& model, const Receptions& r,
     out << "\n";
   }
   out << "fit: " << fit.unknowns << " unknowns, RMS pair residual "
-      << Num(fit.rms_residual) << " " << unit << " (" << fit.backend << ")\n";
+      << FormatSignificant(fit.rms_residual, 6) << " " << unit << " ("
+      << fit.backend << ")\n";
   for (const std::string& n : fit.notes) out << "note: " << n << "\n";
   if (!fit.sigma_note.empty()) {
     out << "uncertainty: " << fit.sigma_note << "\n";
@@ -150,12 +147,14 @@ std::string ComparisonText(const ClockModel& model, const Receptions& r,
       out << ToString(s.strategy) << ": failed: " << s.message << "\n";
       continue;
     }
-    std::snprintf(
-        line, sizeof(line),
-        "%-10s %10.4g %10.4g %10.4g | %10.4g %10.4g %10.4g %10.4g %9lld",
-        ToString(s.strategy), s.train.mean_abs, s.train.rms, s.train.p95,
-        s.heldout.mean_abs, s.heldout.rms, s.heldout.p95, s.heldout.max_abs,
-        static_cast<long long>(s.heldout.evaluated));
+    const auto n = [](double v) { return FormatSignificant(v, 4); };
+    std::snprintf(line, sizeof(line),
+                  "%-10s %10s %10s %10s | %10s %10s %10s %10s %9lld",
+                  ToString(s.strategy), n(s.train.mean_abs).c_str(),
+                  n(s.train.rms).c_str(), n(s.train.p95).c_str(),
+                  n(s.heldout.mean_abs).c_str(), n(s.heldout.rms).c_str(),
+                  n(s.heldout.p95).c_str(), n(s.heldout.max_abs).c_str(),
+                  static_cast<long long>(s.heldout.evaluated));
     out << line;
     if (s.heldout.evaluated < s.heldout.total) {
       out << "  (" << s.heldout.total - s.heldout.evaluated
@@ -177,15 +176,15 @@ std::string ComparisonText(const ClockModel& model, const Receptions& r,
       out << r.receivers.name(d);
       for (const StrategyComparison& s : c.strategies) {
         const bool ok = s.ok && std::isfinite(s.clock_rms[d]);
-        out << "\t" << (ok ? Num(s.clock_rms[d], "%.4g") : "-") << "\t"
-            << (ok ? Num(s.clock_mean[d], "%.3g") : "-");
+        out << "\t" << (ok ? FormatSignificant(s.clock_rms[d], 4) : "-") << "\t"
+            << (ok ? FormatSignificant(s.clock_mean[d], 3) : "-");
       }
       out << "\n";
     }
     out << "all";
     for (const StrategyComparison& s : c.strategies) {
-      out << "\t" << (s.ok ? Num(s.truth_rms, "%.4g") : "-") << "\t"
-          << (s.ok ? Num(s.bias_rms, "%.3g") : "-");
+      out << "\t" << (s.ok ? FormatSignificant(s.truth_rms, 4) : "-") << "\t"
+          << (s.ok ? FormatSignificant(s.bias_rms, 3) : "-");
     }
     out << "\n(all: RMS over every held-out reception, and RMS over the "
            "clocks of their mean error)\n";

@@ -1,9 +1,10 @@
 #include "ranging/rssi_model.h"
 
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <numbers>
+
+#include "macrocal/number_format.h"
 
 namespace macrocal::ranging {
 namespace {
@@ -249,9 +250,7 @@ std::vector<std::string> RssiModel::PlausibilityNotes(
     if (eta <= 0 || eta > kHighest) {
       (eta <= 0 ? negative : high) += 1;
       if (example.empty()) {
-        char buffer[64];
-        std::snprintf(buffer, sizeof(buffer), "%.4g", eta);
-        example = buffer;
+        example = FormatSignificant(eta, 4);
       }
     }
     if (options_.exponent == ExponentMode::kGlobal) break;  // one value

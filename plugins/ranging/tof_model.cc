@@ -1,8 +1,9 @@
 #include "ranging/tof_model.h"
 
 #include <cmath>
-#include <cstdio>
 #include <limits>
+
+#include "macrocal/number_format.h"
 
 namespace macrocal::ranging {
 
@@ -122,10 +123,9 @@ std::vector<std::string> TofModel::PlausibilityNotes(
     const double slope = values.value(t, kTxGain) + values.value(r, kRxGain);
     if (slope > 0) continue;
     if (++pairs == 1) {
-      char buffer[32];
-      std::snprintf(buffer, sizeof(buffer), "%.4g", slope);
       example = observations.devices.name(t) + " -> " +
-                observations.devices.name(r) + ": " + buffer;
+                observations.devices.name(r) + ": " +
+                FormatSignificant(slope, 4);
     }
   }
   if (pairs == 0) return {};

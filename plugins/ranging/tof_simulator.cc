@@ -1,20 +1,15 @@
 #include "ranging/tof_simulator.h"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <unordered_map>
 
+#include "macrocal/number_format.h"
+
 namespace macrocal::ranging {
 namespace {
-
-std::string Number(double v) {
-  char buffer[32];
-  auto [end, ec] = std::to_chars(buffer, buffer + sizeof(buffer), v);
-  return std::string(buffer, end);
-}
 
 std::vector<std::pair<double, double>> GridPositions(int nx, int ny,
                                                      double spacing) {
@@ -207,13 +202,13 @@ std::string SimulationToCsv(const Simulation& sim) {
     out += ',';
     out += rx.id;
     out += ',';
-    out += Number(row.measured);
+    out += FormatShortest(row.measured);
     out += ',';
-    out += Number(row.truth);
+    out += FormatShortest(row.truth);
     out += ',';
-    out += Number(tx.tx_frequency_khz);
+    out += FormatShortest(tx.tx_frequency_khz);
     out += ',';
-    out += Number(rx.rx_frequency_khz);
+    out += FormatShortest(rx.rx_frequency_khz);
     if (sim.with_outliers) out += row.outlier ? ",1" : ",0";
     out += '\n';
   }
