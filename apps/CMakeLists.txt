@@ -1,4 +1,14 @@
-file(GLOB MACROCAL_APP_SOURCES CONFIGURE_DEPENDS macrocal/*.cc)
-add_executable(macrocal ${MACROCAL_APP_SOURCES})
+# The command line: a library over a registry of plugins (tests link it with
+# test-only plugins) and the `macrocal` program over the built-in ones.
+file(GLOB MACROCAL_CLI_SOURCES CONFIGURE_DEPENDS macrocal/*.cc)
+list(REMOVE_ITEM MACROCAL_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/macrocal/main.cc)
+add_library(macrocal_cli ${MACROCAL_CLI_SOURCES})
+add_library(macrocal::cli ALIAS macrocal_cli)
+target_include_directories(macrocal_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/macrocal)
+target_compile_options(macrocal_cli PRIVATE ${MACROCAL_WARNINGS})
+target_compile_definitions(macrocal_cli PRIVATE MACROCAL_VERSION="${PROJECT_VERSION}")
+target_link_libraries(macrocal_cli PUBLIC macrocal::core CLI11::CLI11)
+
+add_executable(macrocal macrocal/main.cc)
 target_compile_options(macrocal PRIVATE ${MACROCAL_WARNINGS})
-target_link_libraries(macrocal PRIVATE macrocal::plugins CLI11::CLI11)
+target_link_libraries(macrocal PRIVATE macrocal::cli macrocal::plugins)

@@ -3,6 +3,7 @@ file(GLOB_RECURSE MACROCAL_CORE_SOURCES CONFIGURE_DEPENDS src/*.cc)
 add_library(macrocal_core ${MACROCAL_CORE_SOURCES})
 add_library(macrocal::core ALIAS macrocal_core)
 target_include_directories(macrocal_core PUBLIC include PRIVATE src)
+target_compile_definitions(macrocal_core PRIVATE MACROCAL_VERSION="${PROJECT_VERSION}")
 target_compile_options(macrocal_core PRIVATE ${MACROCAL_WARNINGS})
 target_link_libraries(macrocal_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json

@@ -1,10 +1,6 @@
 #include "cli_common.h"
 
-#include <charconv>
 #include <iostream>
-
-#include "builtin/builtin_models.h"
-#include "macrocal/pair_observation_io.h"
 
 namespace macrocal::cli {
 
@@ -30,83 +26,88 @@ int Fail(const std::string& command, const Status& status) {
   return ExitCode(status);
 }
 
-void ModelFlags::Add(CLI::App* app) {
-  app->add_option("--model", model, "model (tof, rssi, clock)")
-      ->capture_default_str();
-  app->add_option("--unit", unit,
-                  "distance unit of measured and truth, a label (tof); time "
-                  "unit ns or s (clock, default ns)")
-      ->capture_default_str();
-  app->add_flag("--tie-tx-rx", tie_tx_rx,
-                "one bias and one gain per device for both roles (tof; UWB "
-                "antenna delays)");
-  app->add_flag("--fixed-gain", fixed_gain,
-                "hold every gain at 1/2: bias-only calibration (tof)");
-  app->add_option("--option", options, "extra model option key=value")
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+std::string FlagName(const std::string& option) {
+  std::string flag = "--" + option;
+  for (char& c : flag) {
+    if (c == '_') c = '-';
+  }
+  return flag;
 }
 
-Result<nlohmann::json> ModelFlags::ToJson() const {
-  nlohmann::json j = nlohmann::json::object();
-  if (model == "tof") {
-    j["unit"] = unit;
-    j["tie_tx_rx"] = tie_tx_rx;
-    j["fixed_gain"] = fixed_gain;
-  } else if (model == "clock" && unit != "m") {
-    j["unit"] = unit;  // ns (default) or s
-  } else if (model == "tof-full") {
-    j["unit"] = unit;
-    if (tie_tx_rx || fixed_gain) {
-      return InvalidArgument(
-          "--tie-tx-rx and --fixed-gain are options of the tof model, not of "
-          "tof-full");
+void PluginFlags::Add(CLI::App* app, const std::vector<OptionSpec>& specs,
+                      const std::string& owner, bool with_option_flag) {
+  for (const OptionSpec& spec : specs) {
+    if (spec.from_data) continue;
+    const std::string flag = FlagName(spec.name);
+    if (app->get_option_no_throw(flag) != nullptr) continue;
+    flags_.push_back(Flag{&spec, nullptr, {}, false});
+    Flag& f = flags_.back();
+    std::string help = spec.help + " (" + owner + ")";
+    if (spec.type == OptionSpec::Type::kBool) {
+      const bool on =
+          spec.default_value.is_boolean() && spec.default_value.get<bool>();
+      // A flag that turns on what is off by default; --no-NAME turns off
+      // what is on.
+      f.option = on ? app->add_flag(flag + ",!--no-" + flag.substr(2), f.value,
+                                    help + "; on by default")
+                    : app->add_flag(flag, f.value, help);
+      continue;
+    }
+    if (!spec.default_value.is_null()) {
+      help += "; default " + (spec.default_value.is_string()
+                                  ? spec.default_value.get<std::string>()
+                                  : spec.default_value.dump());
+    }
+    f.option = app->add_option(flag, f.text, help);
+    if (!spec.choices.empty()) {
+      f.option->check(CLI::IsMember(spec.choices));
     }
   }
-  for (const std::string& kv : options) {
-    const auto eq = kv.find('=');
-    if (eq == std::string::npos) {
-      return InvalidArgument("--option expects key=value, got '" + kv + "'");
-    }
-    const std::string key = kv.substr(0, eq);
-    const std::string value = kv.substr(eq + 1);
-    if (value == "true" || value == "false") {
-      j[key] = value == "true";
-    } else {
-      double d = 0;
-      auto [end, ec] =
-          std::from_chars(value.data(), value.data() + value.size(), d);
-      if (ec == std::errc() && end == value.data() + value.size()) {
-        j[key] = d;
-      } else {
-        j[key] = value;
-      }
-    }
+  if (with_option_flag && app->get_option_no_throw("--option") == nullptr) {
+    app->add_option("--option", options_,
+                    "any option of the model as key=value (repeatable)")
+        ->allow_extra_args(false)
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   }
-  return j;
 }
 
-Result<std::unique_ptr<Model>> CreateModel(const std::string& name,
-                                           const nlohmann::json& options) {
-  return BuiltinModels().Create(name, options);
+Result<nlohmann::json> PluginFlags::ToJson(const std::vector<OptionSpec>& specs,
+                                           const std::string& owner) const {
+  std::vector<std::string> texts = options_;
+  for (const Flag& f : flags_) {
+    if (f.option == nullptr || f.option->count() == 0) continue;
+    // Only flags of these specs (a flag set for another model is an error).
+    bool mine = false;
+    for (const OptionSpec& s : specs) mine |= &s == f.spec;
+    if (!mine) continue;
+    texts.push_back(f.spec->name + "=" +
+                    (f.spec->type == OptionSpec::Type::kBool
+                         ? std::string(f.value ? "true" : "false")
+                         : f.text));
+  }
+  return OptionsFromText(specs, texts, owner);
 }
 
-Result<LoadedObservations> LoadObservations(const std::string& path,
-                                            const Model& model,
-                                            bool require_reference,
-                                            bool ignore_reference) {
-  Result<CsvTable> table = CsvTable::ReadFile(path);
-  if (!table.ok()) return table.status();
-  PairReadOptions options;
-  options.require_reference = require_reference;
-  PairColumns columns = model.columns();
-  if (ignore_reference) {
-    columns.reference.clear();
-    columns.weight.clear();
+std::string ModelNamed(int argc, char** argv, const std::string& fallback) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--model" && i + 1 < argc) return argv[i + 1];
+    if (a.rfind("--model=", 0) == 0) return a.substr(8);
   }
-  Result<PairObservations> obs = ReadPairObservations(*table, columns, options);
-  if (!obs.ok()) return obs.status();
-  return LoadedObservations{std::move(table).value(), std::move(obs).value()};
+  return fallback;
+}
+
+std::string LayoutNamed(int argc, char** argv, const Registry& registry) {
+  bool after = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (!after) {
+      after = a == "simulate";
+      continue;
+    }
+    if (registry.FindSimulator(a) != nullptr) return a;
+  }
+  return "";
 }
 
 }  // namespace macrocal::cli

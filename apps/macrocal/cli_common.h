@@ -1,17 +1,15 @@
 // Shared pieces of the macrocal subcommands: exit codes, error printing,
-// model options from flags, loading observations.
+// writing outputs, and the model flags the registry defines.
 #ifndef MACROCAL_APPS_CLI_COMMON_H_
 #define MACROCAL_APPS_CLI_COMMON_H_
 
 #include <CLI/CLI.hpp>
-#include <memory>
+#include <deque>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include "macrocal/csv_table.h"
-#include "macrocal/model.h"
-#include "macrocal/observations.h"
+#include "macrocal/registry.h"
 #include "macrocal/status.h"
 
 namespace macrocal::cli {
@@ -21,30 +19,38 @@ int ExitCode(const Status& status);
 // Prints "macrocal <command>: error: <message>" to stderr; returns the code.
 int Fail(const std::string& command, const Status& status);
 
-// Model flags shared by fit and compare.
-struct ModelFlags {
-  std::string model = "tof";
-  std::string unit = "m";
-  bool tie_tx_rx = false;
-  bool fixed_gain = false;
-  std::vector<std::string> options;  // extra key=value
-  void Add(CLI::App* app);
-  Result<nlohmann::json> ToJson() const;
+// The flag of an option: "tie_tx_rx" -> "--tie-tx-rx".
+std::string FlagName(const std::string& option);
+
+// The options of one plugin (a model or a simulator layout) as flags, plus
+// `--option key=value` for any of them.
+class PluginFlags {
+ public:
+  // Adds a flag for every option of `specs` that a user sets (not those
+  // filled from data), skipping names `app` already has.
+  void Add(CLI::App* app, const std::vector<OptionSpec>& specs,
+           const std::string& owner, bool with_option_flag = true);
+  // The options given, checked against `specs` (unknown keys, types).
+  Result<nlohmann::json> ToJson(const std::vector<OptionSpec>& specs,
+                                const std::string& owner) const;
+
+ private:
+  struct Flag {
+    const OptionSpec* spec;
+    CLI::Option* option;
+    std::string text;
+    bool value = false;
+  };
+  std::deque<Flag> flags_;
+  std::vector<std::string> options_;  // --option key=value
 };
 
-Result<std::unique_ptr<Model>> CreateModel(const std::string& name,
-                                           const nlohmann::json& options);
-
-struct LoadedObservations {
-  CsvTable table;
-  PairObservations observations;
-};
-// require_reference: the known-answer column must be there. ignore_reference:
-// do not read it (nor weights) at all, as `apply` needs neither.
-Result<LoadedObservations> LoadObservations(const std::string& path,
-                                            const Model& model,
-                                            bool require_reference,
-                                            bool ignore_reference = false);
+// Which model (fit, compare) or layout (simulate) the command line names,
+// read before parsing so that its flags can be added: the value of
+// --model / --model=NAME, or `fallback`.
+std::string ModelNamed(int argc, char** argv, const std::string& fallback);
+// The first word after "simulate" that is a registered layout, or "".
+std::string LayoutNamed(int argc, char** argv, const Registry& registry);
 
 }  // namespace macrocal::cli
 

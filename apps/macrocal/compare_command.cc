@@ -1,27 +1,25 @@
-// macrocal compare: the paper's table of methods for any data set.
-#include <cstdio>
-#include <iostream>
+// macrocal compare: the methods side by side on any data set, on the data
+// fitted and held out.
+#include <charconv>
 #include <memory>
-#include <sstream>
 
 #include "cli_common.h"
-#include "clock_commands.h"
 #include "commands.h"
 #include "macrocal/atomic_file.h"
-#include "macrocal/comparison.h"
-#include "macrocal/number_format.h"
+#include "macrocal/compare_request.h"
 #include "macrocal/output_paths.h"
-#include "macrocal/repeated_observations.h"
 
 namespace macrocal::cli {
 namespace {
 
 struct CompareArgs {
-  ModelFlags model;
+  const Registry* registry = nullptr;
+  std::string model = "tof";
+  PluginFlags model_flags;
   std::string aggregate = "none";
   std::vector<std::string> methods;
   std::string gauge = "sum-to-zero";
-  int folds = 5;
+  std::string folds = "5";
   uint64_t seed = 1;
   std::string input;
   std::string output = "-";
@@ -31,17 +29,22 @@ struct CompareArgs {
   std::string loss = "squared";
 };
 
-nlohmann::ordered_json SummaryJson(const ErrorSummary& s) {
-  return {{"avg_rel_error", s.avg_rel_error},
-          {"rmse", s.rmse},
-          {"max_abs_error", s.max_abs_error},
-          {"median_abs_error", s.median_abs_error},
-          {"evaluated", s.evaluated},
-          {"total", s.total},
-          {"coverage", s.coverage()}};
+// "5", "0", "blocked" (5 blocks) or "blocked:K".
+Status ParseFolds(const std::string& text, int* folds, bool* blocked) {
+  std::string count = text;
+  *blocked = text == "blocked" || text.rfind("blocked:", 0) == 0;
+  if (text == "blocked") count = "5";
+  if (text.rfind("blocked:", 0) == 0) count = text.substr(8);
+  const char* end = count.data() + count.size();
+  auto [ptr, ec] = std::from_chars(count.data(), end, *folds);
+  if (ec != std::errc() || ptr != end || count.empty()) {
+    return InvalidArgument(
+        "--folds must be a number, blocked or blocked:K, "
+        "not '" +
+        text + "'");
+  }
+  return Status::Ok();
 }
-
-std::string Percent(double v) { return FormatFixed(100 * v, 1) + " %"; }
 
 int RunCompare(const CompareArgs& args) {
   const char* cmd = "compare";
@@ -50,161 +53,48 @@ int RunCompare(const CompareArgs& args) {
       !s.ok()) {
     return Fail(cmd, s);
   }
-  Result<nlohmann::json> options = args.model.ToJson();
+  Result<const ModelPlugin*> plugin = args.registry->Model(args.model);
+  if (!plugin.ok()) return Fail(cmd, plugin.status());
+  CompareRequest request;
+  request.model = args.model;
+  Result<nlohmann::json> options =
+      args.model_flags.ToJson((*plugin)->options, "model '" + args.model + "'");
   if (!options.ok()) return Fail(cmd, options.status());
-  if (args.model.model == "clock") {  // receptions, held-out broadcasts
-    if (args.folds != 5 || !args.reference_receiver.empty() ||
-        args.aggregate != "none") {
-      return Fail(cmd, InvalidArgument(
-                           "--folds, --reference-receiver and --aggregate are "
-                           "not available for --model clock (half of the "
-                           "events are held out; --seed chooses which)"));
-    }
-    ClockRunArgs c;
-    c.model_options = *options;
-    c.strategies = args.methods;
-    c.gauge = args.gauge;
-    c.reference = args.reference;
-    c.loss = args.loss;
-    c.input = args.input;
-    c.output = args.output;
-    c.format = args.format;
-    c.seed = args.seed;
-    return RunClockCompare(c);
-  }
-  Result<std::unique_ptr<Model>> model =
-      CreateModel(args.model.model, *options);
-  if (!model.ok()) return Fail(cmd, model.status());
-  ComparisonOptions copt;
-  if (!args.methods.empty()) {
-    copt.methods.clear();
-    for (const std::string& name : args.methods) {
-      Result<Method> m = ParseMethod(name);
-      if (!m.ok()) return Fail(cmd, m.status());
-      copt.methods.push_back(*m);
-    }
+  request.model_options = *options;
+  request.input = args.input;
+  for (const std::string& name : args.methods) {
+    Result<Method> m = ParseMethod(name);
+    if (!m.ok()) return Fail(cmd, m.status());
+    request.methods.push_back(*m);
   }
   Result<GaugePolicy> gauge = ParseGaugePolicy(args.gauge);
   if (!gauge.ok()) return Fail(cmd, gauge.status());
-  copt.calibration.gauge = *gauge;
-  copt.calibration.reference = args.reference;
-  copt.calibration.reference_receiver = args.reference_receiver;
+  request.calibration.gauge = *gauge;
+  request.calibration.reference = args.reference;
+  request.calibration.reference_receiver = args.reference_receiver;
   Result<Loss> loss = ParseLoss(args.loss);
   if (!loss.ok()) return Fail(cmd, loss.status());
-  copt.calibration.loss = *loss;
-  if (args.folds == 1 || args.folds < 0) {
-    return Fail(cmd, InvalidArgument("--folds must be 0 (no held-out "
-                                     "evaluation) or at least 2"));
+  request.calibration.loss = *loss;
+  if (Status s = ParseFolds(args.folds, &request.folds, &request.blocked);
+      !s.ok()) {
+    return Fail(cmd, s);
   }
-  copt.folds = args.folds;
-  copt.seed = args.seed;
+  request.seed = args.seed;
+  Result<Aggregation> aggregation = ParseAggregation(args.aggregate);
+  if (!aggregation.ok()) return Fail(cmd, aggregation.status());
+  request.aggregate = *aggregation;
   if (args.format != "text" && args.format != "json") {
     return Fail(cmd, InvalidArgument("--format must be text or json"));
   }
-  Result<LoadedObservations> loaded =
-      LoadObservations(args.input, **model, /*require_reference=*/true);
-  if (!loaded.ok()) return Fail(cmd, loaded.status());
-  Result<Aggregation> aggregation = ParseAggregation(args.aggregate);
-  if (!aggregation.ok()) return Fail(cmd, aggregation.status());
-  const int64_t input_rows = loaded->observations.size();
-  if (*aggregation != Aggregation::kNone) {
-    loaded->observations =
-        AggregateRepeatedObservations(loaded->observations, *aggregation)
-            .observations;
-  }
-  const PairObservations& obs = loaded->observations;
-  Result<std::vector<MethodComparison>> rows =
-      CompareMethods(**model, obs, copt);
-  if (!rows.ok()) return Fail(cmd, rows.status());
-  const std::string unit = (*model)->calibrated_unit();
-  std::string content;
-  if (args.format == "json") {
-    nlohmann::ordered_json methods = nlohmann::ordered_json::object();
-    for (const MethodComparison& r : *rows) {
-      nlohmann::ordered_json m;
-      if (!r.ok) {
-        m["error"] = r.message;
-      } else {
-        m["train"] = SummaryJson(r.train);
-        if (copt.folds >= 2) {
-          m["heldout"] = SummaryJson(r.heldout);
-          m["failed_folds"] = r.failed_folds;
-        }
-      }
-      methods[ToString(r.method)] = std::move(m);
-    }
-    nlohmann::ordered_json j = {
-        {"input", args.input},
-        {"model",
-         {{"name", (*model)->name()}, {"options", (*model)->options()}}},
-        {"observations", obs.size()},
-        {"input_rows", input_rows},
-        {"aggregate", ToString(*aggregation)},
-        {"devices", obs.devices.size()},
-        {"folds", copt.folds},
-        {"seed", copt.seed},
-        {"loss", ToString(copt.calibration.loss)},
-        {"gauge", ToString(copt.calibration.gauge)},
-        {"unit", unit},
-        {"methods", std::move(methods)}};
-    content = j.dump(2, ' ', false,
-                     nlohmann::ordered_json::error_handler_t::replace) +
-              "\n";
-  } else {
-    std::ostringstream out;
-    out << args.input << ": " << obs.size() << " observations";
-    if (*aggregation != Aggregation::kNone) {
-      out << " (" << ToString(*aggregation) << " of each pair's repeats, "
-          << input_rows << " rows)";
-    }
-    out << ", " << obs.devices.size() << " devices, model " << (*model)->name()
-        << " (" << unit << ")\n";
-    out << "error of the calibrated distance against the truth; train = "
-           "fitted and evaluated on all data (the paper's protocol)";
-    if (copt.folds >= 2) {
-      out << ", held-out = " << copt.folds
-          << "-fold over transmitter-receiver pairs (seed " << copt.seed << ")";
-    }
-    out << "\n\n";
-    char line[512];
-    std::snprintf(line, sizeof(line), "%-10s %12s %10s %10s", "method",
-                  "avg rel err", "RMSE", "max err");
-    out << line;
-    if (copt.folds >= 2) {
-      std::snprintf(line, sizeof(line), "   | %12s %10s %10s %9s",
-                    "held-out avg", "RMSE", "max err", "coverage");
-      out << line;
-    }
-    out << "\n";
-    for (const MethodComparison& r : *rows) {
-      if (!r.ok) {
-        out << ToString(r.method) << ": failed: " << r.message << "\n";
-        continue;
-      }
-      std::snprintf(line, sizeof(line), "%-10s %12s %10s %10s",
-                    ToString(r.method), Percent(r.train.avg_rel_error).c_str(),
-                    FormatSignificant(r.train.rmse, 4).c_str(),
-                    FormatSignificant(r.train.max_abs_error, 4).c_str());
-      out << line;
-      if (copt.folds >= 2) {
-        std::snprintf(line, sizeof(line), "   | %12s %10s %10s %9s",
-                      Percent(r.heldout.avg_rel_error).c_str(),
-                      FormatSignificant(r.heldout.rmse, 4).c_str(),
-                      FormatSignificant(r.heldout.max_abs_error, 4).c_str(),
-                      Percent(r.heldout.coverage()).c_str());
-        out << line;
-      }
-      if (r.failed_folds > 0) {
-        out << "   (" << r.failed_folds << " fold(s) could not be fitted)";
-      }
-      if (r.train.coverage() < 1.0) {
-        out << "   (train coverage " << Percent(r.train.coverage()) << ")";
-      }
-      out << "\n";
-    }
-    out << "\nRMSE and max err in " << unit << ".\n";
-    content = out.str();
-  }
+  Result<CompareOutcome> compared = Compare(*args.registry, request);
+  if (!compared.ok()) return Fail(cmd, compared.status());
+  const std::string content =
+      args.format == "json"
+          ? CompareJson(*compared).dump(
+                2, ' ', false,
+                nlohmann::ordered_json::error_handler_t::replace) +
+                "\n"
+          : CompareText(*compared);
   if (Status s = WriteFileAtomically(args.output, content); !s.ok()) {
     return Fail(cmd, s);
   }
@@ -213,16 +103,19 @@ int RunCompare(const CompareArgs& args) {
 
 }  // namespace
 
-void AddCompareCommand(CLI::App& app, Action* run) {
+void AddCompareCommand(CLI::App& app, const CommandLine& line, Action* run) {
   auto args = std::make_shared<CompareArgs>();
+  args->registry = line.registry;
   CLI::App* cmd = app.add_subcommand(
       "compare",
-      "the paper's comparison of methods: error on the data fitted and on "
-      "held-out pairs");
-  args->model.Add(cmd);
+      "the methods side by side: error on the data fitted and on held-out "
+      "pairs or events");
+  cmd->add_option("--model", args->model,
+                  "the model (macrocal models lists them)")
+      ->capture_default_str();
   cmd->add_option("--methods", args->methods,
-                  "methods to compare (default: none uniform iterative mean "
-                  "joint; clock: reference,joint)")
+                  "methods to compare, comma-separated (default: every "
+                  "method of the model)")
       ->delimiter(',')
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
@@ -236,20 +129,28 @@ void AddCompareCommand(CLI::App& app, Action* run) {
   cmd->add_option("--gauge", args->gauge, "reference or sum-to-zero")
       ->capture_default_str();
   cmd->add_option("--folds", args->folds,
-                  "k for k-fold held-out evaluation over pairs (0: none)")
+                  "k for k-fold held-out evaluation (0: none); event models "
+                  "also blocked or blocked:K (contiguous blocks of events)")
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "seed of the fold assignment")
       ->capture_default_str();
   cmd->add_option("--aggregate", args->aggregate,
-                  "repeated measurements: none, mean or median per directed "
-                  "pair and known answer")
+                  "repeated measurements (pair models): none, mean or median "
+                  "per directed pair and known answer")
       ->capture_default_str();
-  cmd->add_option("input", args->input, "observations CSV with truth")
+  cmd->add_option("input", args->input, "observations CSV ('-' = stdin)")
       ->required();
   cmd->add_option("-o,--output", args->output, "output file ('-' = stdout)")
       ->capture_default_str();
   cmd->add_option("--format", args->format, "text or json")
       ->capture_default_str();
+  // The model's own flags last: the command's flags keep their names.
+  args->model = ModelNamed(line.argc, line.argv, "tof");
+  if (const ModelPlugin* plugin = line.registry->FindModel(args->model)) {
+    args->model_flags.Add(cmd, plugin->options, "model " + plugin->name);
+  } else {
+    args->model_flags.Add(cmd, {}, "");
+  }
   cmd->callback([args, run] { *run = [args] { return RunCompare(*args); }; });
 }
 

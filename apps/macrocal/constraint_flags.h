@@ -1,5 +1,5 @@
 // Flags of `fit` that constrain or qualify the estimate: holds, anchors,
-// priors and the uncertainty mode (docs/cli.md, docs/gauge.md).
+// priors and the uncertainty mode (docs/cli.md, docs/uncertainty.md).
 //
 //   --hold DEVICE[:PARAMETER][=VALUE]   hold at VALUE (default: the default)
 //                                       DEVICE '*' = every device
@@ -17,31 +17,20 @@
 #include <vector>
 
 #include "macrocal/calibration.h"
-#include "macrocal/model.h"
-#include "macrocal/observations.h"
+#include "macrocal/constraints.h"
 #include "macrocal/status.h"
 
 namespace macrocal::cli {
 
 struct ConstraintFlags {
-  std::vector<std::string> hold;
-  std::string hold_file;
-  std::string anchors;
-  std::vector<std::string> prior;
-  std::string prior_file;
+  ConstraintSources sources;
   std::string uncertainty = "auto";
   bool sigma_from_weights = false;
 
   void Add(CLI::App* app);
-  // Fills the options' holds, priors and uncertainty settings.
-  Status Apply(const Model& model, const PairObservations& observations,
-               CalibrationOptions* options) const;
+  // The uncertainty settings into `options`.
+  Status Apply(CalibrationOptions* options) const;
 };
-
-// "n3:tx_bias=0.2" → {device n3, parameter tx_bias, value 0.2}; exposed for
-// tests.
-Result<HeldParameter> ParseHold(const std::string& spec, const Model& model);
-Result<ParameterPrior> ParsePrior(const std::string& spec, const Model& model);
 
 }  // namespace macrocal::cli
 

@@ -1,28 +1,24 @@
 // macrocal fit: estimate every device's parameters and write them out.
-#include <algorithm>
-#include <cmath>
 #include <iostream>
 #include <memory>
-#include <sstream>
 
 #include "cli_common.h"
-#include "clock_commands.h"
 #include "commands.h"
 #include "constraint_flags.h"
 #include "macrocal/atomic_file.h"
-#include "macrocal/calibration.h"
 #include "macrocal/fit_report.h"
+#include "macrocal/fit_request.h"
 #include "macrocal/number_format.h"
 #include "macrocal/output_paths.h"
-#include "macrocal/parameter_file.h"
-#include "macrocal/repeated_observations.h"
 
 namespace macrocal::cli {
 namespace {
 
 struct FitArgs {
-  ModelFlags model;
-  std::string method = "joint";
+  const Registry* registry = nullptr;
+  std::string model = "tof";
+  PluginFlags model_flags;
+  std::string method;
   std::string gauge = "sum-to-zero";
   std::string reference;
   std::string reference_receiver;
@@ -38,54 +34,50 @@ struct FitArgs {
 
 int RunFit(const FitArgs& args) {
   const char* cmd = "fit";
-  const ConstraintFlags& flags = args.constraints;
+  const ConstraintSources& c = args.constraints.sources;
   if (Status s = CheckOutputPaths(
           {{"input", args.input},
-           {"--hold-file", flags.hold_file},
-           {"--prior-file", flags.prior_file},
-           {"--anchors", flags.anchors}},
+           {"--hold-file", c.hold_file},
+           {"--prior-file", c.prior_file},
+           {"--anchors", c.anchors}},
           {{"-o", args.output}, {"--residuals", args.residuals}});
       !s.ok()) {
     return Fail(cmd, s);
   }
-  Result<nlohmann::json> options = args.model.ToJson();
+  Result<const ModelPlugin*> plugin = args.registry->Model(args.model);
+  if (!plugin.ok()) return Fail(cmd, plugin.status());
+  FitRequest request;
+  request.model = args.model;
+  Result<nlohmann::json> options =
+      args.model_flags.ToJson((*plugin)->options, "model '" + args.model + "'");
   if (!options.ok()) return Fail(cmd, options.status());
-  if (args.model.model == "clock") {  // receptions, not pairs
-    if (!args.residuals.empty() || !args.reference_receiver.empty()) {
-      return Fail(cmd, InvalidArgument("--residuals and --reference-receiver "
-                                       "are not available for --model clock"));
-    }
-    // Refused rather than ignored: a hold the fit does not apply would be
-    // reported with another value than the one asked for.
-    const ConstraintFlags& k = args.constraints;
-    if (!k.hold.empty() || !k.hold_file.empty() || !k.anchors.empty() ||
-        !k.prior.empty() || !k.prior_file.empty() || k.uncertainty != "auto" ||
-        k.sigma_from_weights || args.aggregate != "none" ||
-        args.loss_tuning != 0) {
-      return Fail(cmd, InvalidArgument(
-                           "--hold, --hold-file, --anchors, --prior, "
-                           "--prior-file, --uncertainty, --sigma-from-weights, "
-                           "--aggregate and --loss-tuning are not available "
-                           "for --model clock"));
-    }
-    ClockRunArgs c;
-    c.model_options = *options;
-    c.strategies = {args.method};
-    c.gauge = args.gauge;
-    c.reference = args.reference;
-    c.loss = args.loss;
-    c.input = args.input;
-    c.output = args.output;
-    c.format = args.format;
-    return RunClockFit(c);
+  request.model_options = *options;
+  request.input = args.input;
+  CalibrationOptions& copt = request.calibration;
+  if (!args.method.empty()) {
+    Result<Method> method = ParseMethod(args.method);
+    if (!method.ok()) return Fail(cmd, method.status());
+    copt.method = *method;
+    request.method_given = true;
   }
-  Result<std::unique_ptr<Model>> model =
-      CreateModel(args.model.model, *options);
-  if (!model.ok()) return Fail(cmd, model.status());
-  Result<Method> method = ParseMethod(args.method);
-  if (!method.ok()) return Fail(cmd, method.status());
   Result<GaugePolicy> gauge = ParseGaugePolicy(args.gauge);
   if (!gauge.ok()) return Fail(cmd, gauge.status());
+  copt.gauge = *gauge;
+  copt.reference = args.reference;
+  copt.reference_receiver = args.reference_receiver;
+  Result<Loss> loss = ParseLoss(args.loss);
+  if (!loss.ok()) return Fail(cmd, loss.status());
+  copt.loss = *loss;
+  copt.loss_tuning = args.loss_tuning;
+  if (Status s = args.constraints.Apply(&copt); !s.ok()) return Fail(cmd, s);
+  request.constraints = c;
+  Result<Aggregation> aggregation = ParseAggregation(args.aggregate);
+  if (!aggregation.ok()) return Fail(cmd, aggregation.status());
+  request.aggregate = *aggregation;
+  if (*aggregation != Aggregation::kNone && !args.residuals.empty()) {
+    return Fail(cmd, InvalidArgument("--residuals lists input rows; it cannot "
+                                     "be combined with --aggregate"));
+  }
   std::string format = args.format;
   if (format == "auto") {
     const std::string& o = args.output;
@@ -96,74 +88,22 @@ int RunFit(const FitArgs& args) {
   if (format != "text" && format != "json" && format != "csv") {
     return Fail(cmd, InvalidArgument("--format must be text, json or csv"));
   }
-  Result<Loss> loss = ParseLoss(args.loss);
-  if (!loss.ok()) return Fail(cmd, loss.status());
-  Result<LoadedObservations> loaded = LoadObservations(
-      args.input, **model, /*require_reference=*/*method != Method::kNone);
-  if (!loaded.ok()) return Fail(cmd, loaded.status());
-  Result<Aggregation> aggregation = ParseAggregation(args.aggregate);
-  if (!aggregation.ok()) return Fail(cmd, aggregation.status());
-  if (*aggregation != Aggregation::kNone && !args.residuals.empty()) {
-    return Fail(cmd, InvalidArgument("--residuals lists input rows; it cannot "
-                                     "be combined with --aggregate"));
-  }
-  std::string aggregation_note;
-  if (*aggregation != Aggregation::kNone) {
-    AggregatedObservations grouped =
-        AggregateRepeatedObservations(loaded->observations, *aggregation);
-    std::vector<double> sd = grouped.within_sd;
-    std::nth_element(sd.begin(), sd.begin() + sd.size() / 2, sd.end());
-    aggregation_note =
-        "--aggregate " + args.aggregate + ": " +
-        std::to_string(loaded->observations.size()) + " rows became " +
-        std::to_string(grouped.observations.size()) +
-        " pair observations; median within-pair SD of the readings " +
-        FormatSignificant(sd.empty() ? 0.0 : sd[sd.size() / 2], 4) +
-        " (unit of " + (*model)->columns().value + ")";
-    loaded->observations = std::move(grouped.observations);
-  }
-  const PairObservations& obs = loaded->observations;
-  CalibrationOptions copt;
-  copt.method = *method;
-  copt.gauge = *gauge;
-  copt.reference = args.reference;
-  copt.reference_receiver = args.reference_receiver;
-  copt.loss = *loss;
-  copt.loss_tuning = args.loss_tuning;
-  if (Status s = args.constraints.Apply(**model, obs, &copt); !s.ok()) {
-    return Fail(cmd, s);
-  }
-  Result<CalibrationResult> result = Calibrate(**model, obs, copt);
-  if (!result.ok()) return Fail(cmd, result.status());
-  if (!aggregation_note.empty()) result->notes.push_back(aggregation_note);
+  Result<FitOutcome> fit = Fit(*args.registry, request);
+  if (!fit.ok()) return Fail(cmd, fit.status());
   std::string content;
   if (format == "json") {
-    content =
-        ParametersToJson(**model, obs, *result)
-            .dump(2, ' ', false, nlohmann::json::error_handler_t::replace) +
-        "\n";
+    content = FitParametersJson(*fit).dump(
+                  2, ' ', false, nlohmann::json::error_handler_t::replace) +
+              "\n";
   } else if (format == "csv") {
-    content = ParametersToCsv(**model, obs, *result);
+    content = FitParametersCsv(*fit);
   } else {
-    content = FitReportText(**model, obs, *result);
+    content = FitReportText(*fit);
   }
   if (!args.residuals.empty()) {
-    // Every input column, then the residual and the robust weight.
-    const CsvTable& table = loaded->table;
-    std::string out(table.RawHeader());
-    out += ",residual,robust_weight\n";
-    for (int64_t r = 0; r < table.num_rows(); ++r) {
-      out += table.RawRow(r);
-      out += ',';
-      if (std::isfinite(result->residual[r]))
-        out += FormatShortest(result->residual[r]);
-      out += ',';
-      if (std::isfinite(result->robust_weight[r])) {
-        out += FormatShortest(result->robust_weight[r]);
-      }
-      out += '\n';
-    }
-    if (Status s = WriteFileAtomically(args.residuals, out); !s.ok()) {
+    Result<std::string> residuals = FitResidualsCsv(*fit);
+    if (!residuals.ok()) return Fail(cmd, residuals.status());
+    if (Status s = WriteFileAtomically(args.residuals, *residuals); !s.ok()) {
       return Fail(cmd, s);
     }
   }
@@ -171,12 +111,16 @@ int RunFit(const FitArgs& args) {
     return Fail(cmd, s);
   }
   if (args.output != "-") {
-    std::cerr << "macrocal fit: " << ToString(*method) << " on " << obs.size()
-              << " observations, " << obs.devices.size() << " devices; RMS "
-              << "residual " << FormatShortest(result->statistics.rms_residual)
-              << " " << (*model)->residual_unit() << " -> " << args.output
-              << "\n";
-    for (const std::string& note : result->notes) {
+    const bool events = fit->model.kind() == ObservationKind::kEvents;
+    std::cerr << "macrocal fit: " << ToString(fit->result.method) << " on "
+              << fit->data.size()
+              << (events ? " readings, " : " observations, ")
+              << fit->data.devices().size() << " "
+              << (events ? fit->model.roles().front() + "s" : "devices")
+              << "; RMS residual "
+              << FormatShortest(fit->result.statistics.rms_residual) << " "
+              << fit->model.residual_unit() << " -> " << args.output << "\n";
+    for (const std::string& note : fit->result.notes) {
       std::cerr << "macrocal fit: note: " << note << "\n";
     }
   }
@@ -185,22 +129,26 @@ int RunFit(const FitArgs& args) {
 
 }  // namespace
 
-void AddFitCommand(CLI::App& app, Action* run) {
+void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run) {
   auto args = std::make_shared<FitArgs>();
+  args->registry = line.registry;
   CLI::App* cmd = app.add_subcommand(
       "fit", "estimate every device's calibration parameters");
-  args->model.Add(cmd);
-  cmd->add_option("--method", args->method,
-                  "none, uniform, iterative, mean or joint; clock: reference "
-                  "or joint")
+  cmd->add_option("--model", args->model,
+                  "the model (macrocal models lists them; --model NAME --help "
+                  "shows its options)")
       ->capture_default_str();
+  cmd->add_option("--method", args->method,
+                  "none, uniform, iterative, mean or joint (pair models); "
+                  "none, reference or joint (event models); default: joint");
   cmd->add_option("--gauge", args->gauge, "reference or sum-to-zero")
       ->capture_default_str();
   cmd->add_option("--reference", args->reference,
                   "gauge reference device; iterative: reference transmitter");
   cmd->add_option("--reference-receiver", args->reference_receiver,
                   "iterative: reference receiver");
-  cmd->add_option("input", args->input, "observations CSV")->required();
+  cmd->add_option("input", args->input, "observations CSV ('-' = stdin)")
+      ->required();
   cmd->add_option("-o,--output", args->output, "output file ('-' = stdout)")
       ->capture_default_str();
   cmd->add_option("--format", args->format,
@@ -215,14 +163,21 @@ void AddFitCommand(CLI::App& app, Action* run) {
                   "2.385 cauchy, 4.685 tukey)")
       ->capture_default_str();
   cmd->add_option("--residuals", args->residuals,
-                  "also write every input row with its residual and robust "
-                  "weight (CSV)");
+                  "also write every input row with its residual (and robust "
+                  "weight) (CSV)");
   cmd->add_option("--aggregate", args->aggregate,
-                  "repeated measurements: none (every row is an independent "
-                  "observation), mean or median (one observation per directed "
-                  "pair and known answer)")
+                  "repeated measurements (pair models): none (every row is an "
+                  "independent observation), mean or median (one observation "
+                  "per directed pair and known answer)")
       ->capture_default_str();
   args->constraints.Add(cmd);
+  // The model's own flags last: the command's flags keep their names.
+  args->model = ModelNamed(line.argc, line.argv, "tof");
+  if (const ModelPlugin* plugin = line.registry->FindModel(args->model)) {
+    args->model_flags.Add(cmd, plugin->options, "model " + plugin->name);
+  } else {
+    args->model_flags.Add(cmd, {}, "");
+  }
   cmd->callback([args, run] { *run = [args] { return RunFit(*args); }; });
 }
 

@@ -2347,6 +2347,10 @@ Result<CalibrationResult> Calibrate(const Model& model,
   switch (options.method) {
     case Method::kNone:
       break;
+    case Method::kReference:
+      return InvalidArgument(
+          "method 'reference' (chained) is for event models; pair models "
+          "take none, uniform, iterative, mean or joint");
     case Method::kUniform: {
       Stage s;
       s.description = "uniform: one set of parameters shared by all devices";

@@ -189,7 +189,7 @@ Result<EventObservations> ReadEventObservations(
     obs.value.push_back(value);
     obs.input_row.push_back(row);
   }
-  if (n > 0) {
+  if (n > 0 && options.require_shared_event) {
     std::vector<int32_t> readings(obs.event_ids.size(), 0);
     for (int32_t e : obs.event) ++readings[e];
     if (std::none_of(readings.begin(), readings.end(),

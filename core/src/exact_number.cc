@@ -106,7 +106,9 @@ std::string FormatExactNumber(const ExactNumber& n) {
   out += std::to_string(integer);
   if (atto != 0) {
     std::string digits = std::to_string(atto);
-    digits.insert(0, static_cast<size_t>(ExactNumber::kFractionDigits) - digits.size(), '0');
+    digits.insert(
+        0, static_cast<size_t>(ExactNumber::kFractionDigits) - digits.size(),
+        '0');
     while (digits.back() == '0') digits.pop_back();
     out += "." + digits;
   }

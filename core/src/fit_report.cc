@@ -1,5 +1,8 @@
 #include "macrocal/fit_report.h"
 
+#include "macrocal/observation_graph.h"
+
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <sstream>
@@ -59,6 +62,21 @@ std::string Description(const ComponentGauge& g, const char* policy,
   return out;
 }
 
+// A value with six significant digits, or more when its standard error (or,
+// without one, its magnitude: a clock offset of 1e8 ns) needs them to show
+// the digits that matter: down to a tenth of σ, or to 1e-3 of the unit.
+std::string ReportValue(double v, double sigma) {
+  int digits = 6;
+  if (v != 0 && std::isfinite(v)) {
+    const int magnitude = static_cast<int>(std::floor(std::log10(std::abs(v))));
+    const int needed =
+        sigma > 0 ? magnitude - static_cast<int>(std::floor(std::log10(sigma))) + 2
+                  : magnitude + 4;
+    digits = std::clamp(needed, 6, 15);
+  }
+  return FormatSignificant(v, digits);
+}
+
 }  // namespace
 
 std::vector<std::string> GaugeReportLines(const CalibrationResult& r) {
@@ -94,14 +112,25 @@ std::vector<std::string> GaugeReportLines(const CalibrationResult& r) {
   return lines;
 }
 
-std::string FitReportText(const Model& model, const PairObservations& obs,
-                          const CalibrationResult& r) {
+std::string FitReportText(const FitOutcome& fit) {
   std::ostringstream out;
-  const auto& specs = model.parameters();
+  const CalibrationResult& r = fit.result;
+  const auto& specs = fit.model.parameters();
   const FitStatistics& st = r.statistics;
-  const std::string unit = model.residual_unit();
-  out << "method " << ToString(r.method) << ", model " << model.name() << ", "
-      << obs.size() << " observations, " << obs.devices.size() << " devices\n";
+  const std::string unit = fit.model.residual_unit();
+  const DeviceRegistry& devices = fit.data.devices();
+  const bool events = fit.model.kind() == ObservationKind::kEvents;
+  const std::string kind = fit.model.roles().front();
+  out << "method " << ToString(r.method) << ", model " << fit.model.name()
+      << ", ";
+  if (events) {
+    out << fit.data.size() << " readings of " << fit.events.events
+        << " events, " << devices.size() << " " << kind << "s";
+  } else {
+    out << fit.data.size() << " observations, " << devices.size()
+        << " devices";
+  }
+  out << "\n";
   for (const std::string& stage : r.stages) out << "  stage: " << stage << "\n";
   out << "gauge " << ToString(r.gauge_policy) << ":";
   if (r.gauge.empty()) out << " none needed";
@@ -111,6 +140,12 @@ std::string FitReportText(const Model& model, const PairObservations& obs,
       << " gauge constraints, " << st.degrees_of_freedom
       << " degrees of freedom, RMS residual "
       << FormatSignificant(st.rms_residual, 6) << " " << unit << "\n";
+  if (events) {
+    out << "readings: " << fit.events.readings_used << " used in "
+        << fit.events.events_used << " events (" << fit.events.pair_rows
+        << " pairs of readings); residuals against each event's estimated "
+           "value\n";
+  }
   out << "chi2 " << FormatSignificant(st.chi2, 6) << " on "
       << st.degrees_of_freedom << " degrees of freedom (chi2/dof "
       << FormatSignificant(st.reduced_chi2, 4) << ")\n";
@@ -135,11 +170,16 @@ std::string FitReportText(const Model& model, const PairObservations& obs,
         << "\n";
   }
   for (const std::string& note : r.notes) out << "note: " << note << "\n";
-  out << "\ndevice";
+  const ReportSection section =
+      fit.model.pair ? fit.model.pair->Report(devices, r.values)
+                     : fit.model.event->Report(devices, r.values);
+  for (const std::string& line : section.lines) out << line << "\n";
+  out << "\n" << (events ? kind : std::string("device"));
   for (const auto& s : specs) out << "\t" << s.name << " [" << s.unit << "]";
+  for (const std::string& c : section.column_names) out << "\t" << c;
   out << "\n";
-  for (int32_t d = 0; d < obs.devices.size(); ++d) {
-    out << obs.devices.name(d);
+  for (int32_t d = 0; d < devices.size(); ++d) {
+    out << devices.name(d);
     for (size_t s = 0; s < specs.size(); ++s) {
       const int slot = static_cast<int>(s);
       const ParameterStatus status = r.values.status(d, slot);
@@ -148,17 +188,101 @@ std::string FitReportText(const Model& model, const PairObservations& obs,
         out << "unidentified";
         continue;
       }
-      out << FormatSignificant(r.values.value(d, slot), 6);
       const double sigma =
           r.uncertainty.available ? r.uncertainty.Sigma(d, slot) : NAN;
+      out << ReportValue(r.values.value(d, slot), sigma);
       if (sigma > 0) out << " ± " << FormatSignificant(sigma, 2);
       if (status != ParameterStatus::kEstimated) {
         out << " (" << ToString(status) << ")";
       }
     }
+    for (const auto& column : section.columns) {
+      out << "\t" << column[static_cast<size_t>(d)];
+    }
     out << "\n";
   }
   return out.str();
+}
+
+ParameterReport FitParameterReport(const FitOutcome& fit) {
+  if (fit.model.kind() == ObservationKind::kPairs) {
+    return PairParameterReport(*fit.model.pair, fit.data.pairs, fit.result);
+  }
+  const EventObservations& obs = fit.data.events;
+  ParameterReport r;
+  r.model_name = fit.model.name();
+  r.model_options = fit.model.model_options();
+  r.observation_kind = "events";
+  r.parameters = &fit.model.parameters();
+  r.roles = fit.model.roles();
+  r.devices = &obs.devices;
+  // Components: the devices linked through shared events (a star per
+  // event), and readings per device.
+  PairObservations links;
+  links.devices = obs.devices;
+  std::vector<int64_t> first(obs.num_events(), -1);
+  r.observations.assign(1, std::vector<int64_t>(obs.devices.size(), 0));
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    ++r.observations[0][obs.device[i]];
+    int64_t& f = first[obs.event[i]];
+    if (f < 0) {
+      f = i;
+      continue;
+    }
+    links.source.push_back(obs.device[f]);
+    links.target.push_back(obs.device[i]);
+  }
+  r.component = ObservationGraph(links).component();
+  r.result = &fit.result;
+  r.residual_unit = fit.model.residual_unit();
+  r.nonlinear = fit.model.event->nonlinear();
+  r.extra_fit = {{"readings", obs.size()},
+                 {"readings_used", fit.events.readings_used},
+                 {"events", fit.events.events},
+                 {"events_used", fit.events.events_used},
+                 {"single_reading_events", fit.events.single_reading_events},
+                 {"pair_rows", fit.events.pair_rows}};
+  return r;
+}
+
+nlohmann::json FitParametersJson(const FitOutcome& fit) {
+  return ParametersToJson(FitParameterReport(fit));
+}
+
+std::string FitParametersCsv(const FitOutcome& fit) {
+  return ParametersToCsv(FitParameterReport(fit));
+}
+
+Result<std::string> FitResidualsCsv(const FitOutcome& fit) {
+  if (fit.aggregated) {
+    return InvalidArgument(
+        "residuals list input rows; they cannot be written after repeated "
+        "measurements were aggregated");
+  }
+  const CsvTable& table = fit.data.table;
+  const bool pairs = fit.model.kind() == ObservationKind::kPairs;
+  std::vector<double> residual(table.num_rows(), NAN);
+  std::vector<double> weight(table.num_rows(), NAN);
+  for (int64_t i = 0; i < fit.data.size(); ++i) {
+    const int64_t row = fit.data.input_row(i);
+    residual[row] = fit.residual[i];
+    if (pairs && !fit.result.robust_weight.empty()) {
+      weight[row] = fit.result.robust_weight[i];
+    }
+  }
+  std::string out(table.RawHeader());
+  out += pairs ? ",residual,robust_weight\n" : ",residual\n";
+  for (int64_t r = 0; r < table.num_rows(); ++r) {
+    out += table.RawRow(r);
+    out += ',';
+    if (std::isfinite(residual[r])) out += FormatShortest(residual[r]);
+    if (pairs) {
+      out += ',';
+      if (std::isfinite(weight[r])) out += FormatShortest(weight[r]);
+    }
+    out += '\n';
+  }
+  return out;
 }
 
 }  // namespace macrocal

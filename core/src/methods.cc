@@ -17,6 +17,8 @@ const char* ToString(Method method) {
       return "mean";
     case Method::kJoint:
       return "joint";
+    case Method::kReference:
+      return "reference";
   }
   return "unknown";
 }
@@ -30,8 +32,11 @@ Result<Method> ParseMethod(std::string_view name) {
   for (Method m : AllMethods()) {
     if (name == ToString(m)) return m;
   }
-  return InvalidArgument("unknown method '" + std::string(name) +
-                         "' (choose none, uniform, iterative, mean or joint)");
+  if (name == ToString(Method::kReference)) return Method::kReference;
+  return InvalidArgument(
+      "unknown method '" + std::string(name) +
+      "' (choose none, uniform, iterative, mean or joint; for event models "
+      "none, reference or joint)");
 }
 
 const char* ToString(GaugePolicy policy) {

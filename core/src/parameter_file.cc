@@ -30,15 +30,18 @@ ParameterStatus StatusFromString(const std::string& s, bool* ok) {
 
 }  // namespace
 
-nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
-                                const CalibrationResult& result) {
+nlohmann::json ParametersToJson(const ParameterReport& report) {
   using nlohmann::json;
-  const auto& specs = model.parameters();
-  const auto roles = model.roles();
+  const auto& specs = *report.parameters;
+  const auto& roles = report.roles;
+  const CalibrationResult& result = *report.result;
   json j;
   j["format"] = kFormat;
   j["version"] = kVersion;
-  j["model"] = {{"name", model.name()}, {"options", model.options()}};
+  j["program"] = std::string("macrocal ") + MACROCAL_VERSION;
+  j["model"] = {{"name", report.model_name},
+                {"options", report.model_options},
+                {"observations", report.observation_kind}};
   j["method"] = ToString(result.method);
   json components = json::array();
   for (const ComponentGauge& g : result.gauge) {
@@ -61,14 +64,14 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
     parameters.push_back({{"name", s.name},
                           {"unit", s.unit},
                           {"default", s.default_value},
-                          {"role", roles[s.role]},
+                          {"role", roles[static_cast<size_t>(s.role)]},
                           {"description", s.description}});
   }
   j["parameters"] = std::move(parameters);
-  const ObservationGraph graph(obs);
   const ParameterUncertainty& u = result.uncertainty;
+  const DeviceRegistry& registry = *report.devices;
   json devices = json::array();
-  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+  for (int32_t d = 0; d < registry.size(); ++d) {
     json p = json::object();
     for (size_t s = 0; s < specs.size(); ++s) {
       const int slot = static_cast<int>(s);
@@ -85,12 +88,14 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
             std::isnan(sigma) ? json(nullptr) : json(sigma);
       }
     }
-    json device = {
-        {"id", obs.devices.name(d)},
-        {"component", graph.component()[d]},
-        {"observations",
-         {{roles[0], graph.degree(d, 0)}, {roles[1], graph.degree(d, 1)}}},
-        {"parameters", std::move(p)}};
+    json counts = json::object();
+    for (size_t r = 0; r < roles.size(); ++r) {
+      counts[roles[r]] = report.observations[r][static_cast<size_t>(d)];
+    }
+    json device = {{"id", registry.name(d)},
+                   {"component", report.component[static_cast<size_t>(d)]},
+                   {"observations", std::move(counts)},
+                   {"parameters", std::move(p)}};
     if (u.available) {
       // Correlation matrix of the device's parameters (declaration order),
       // null where a parameter has no σ > 0.
@@ -123,7 +128,7 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
               {"irls_iterations", st.irls_iterations},
               {"robust_scale", st.robust_scale},
               {"downweighted", st.downweighted},
-              {"residual_unit", model.residual_unit()},
+              {"residual_unit", report.residual_unit},
               {"backend", st.backend},
               {"factor_nonzeros", st.factor_nonzeros},
               {"stages", result.stages},
@@ -133,26 +138,30 @@ nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
   } else if (!u.skipped_because.empty()) {
     j["fit"]["uncertainty"] = {{"skipped_because", u.skipped_because}};
   }
-  if (model.nonlinear()) {
+  if (report.nonlinear) {
     j["fit"]["nonlinear_iterations"] = st.nonlinear_iterations;
     j["fit"]["step_halvings"] = st.step_halvings;
     j["fit"]["nonlinear_converged"] = st.nonlinear_converged;
   }
+  for (const auto& [key, value] : report.extra_fit.items()) {
+    j["fit"][key] = value;
+  }
   return j;
 }
 
-std::string ParametersToCsv(const Model& model, const PairObservations& obs,
-                            const CalibrationResult& result) {
+std::string ParametersToCsv(const ParameterReport& report) {
   std::ostringstream out;
+  const CalibrationResult& result = *report.result;
   const ParameterUncertainty& u = result.uncertainty;
   out << "device,parameter,value,unit,status" << (u.available ? ",sigma" : "")
       << "\n";
-  const auto& specs = model.parameters();
-  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+  const auto& specs = *report.parameters;
+  const DeviceRegistry& devices = *report.devices;
+  for (int32_t d = 0; d < devices.size(); ++d) {
     for (size_t s = 0; s < specs.size(); ++s) {
       const int slot = static_cast<int>(s);
       const ParameterStatus st = result.values.status(d, slot);
-      out << CsvEscape(obs.devices.name(d)) << ',' << specs[s].name << ',';
+      out << CsvEscape(devices.name(d)) << ',' << specs[s].name << ',';
       if (st != ParameterStatus::kUnidentified) {
         out << FormatShortest(result.values.value(d, slot));
       }
@@ -166,6 +175,39 @@ std::string ParametersToCsv(const Model& model, const PairObservations& obs,
     }
   }
   return out.str();
+}
+
+ParameterReport PairParameterReport(const Model& model,
+                                    const PairObservations& obs,
+                                    const CalibrationResult& result) {
+  ParameterReport r;
+  r.model_name = model.name();
+  r.model_options = model.options();
+  r.observation_kind = "pairs";
+  r.parameters = &model.parameters();
+  r.roles = model.roles();
+  r.devices = &obs.devices;
+  const ObservationGraph graph(obs);
+  r.component = graph.component();
+  r.observations.assign(2, std::vector<int64_t>(obs.devices.size()));
+  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+    r.observations[0][d] = graph.degree(d, 0);
+    r.observations[1][d] = graph.degree(d, 1);
+  }
+  r.result = &result;
+  r.residual_unit = model.residual_unit();
+  r.nonlinear = model.nonlinear();
+  return r;
+}
+
+nlohmann::json ParametersToJson(const Model& model, const PairObservations& obs,
+                                const CalibrationResult& result) {
+  return ParametersToJson(PairParameterReport(model, obs, result));
+}
+
+std::string ParametersToCsv(const Model& model, const PairObservations& obs,
+                            const CalibrationResult& result) {
+  return ParametersToCsv(PairParameterReport(model, obs, result));
 }
 
 namespace {
@@ -283,37 +325,49 @@ Result<ParameterFile> ParseParameterJson(std::string_view text,
 
 }  // namespace
 
-Status CheckParameterFile(const ParameterFile& file, const Model& model,
+Status CheckParameterFile(const ParameterFile& file,
+                          const std::string& model_name,
+                          const std::vector<ParameterSpec>& specs,
                           const std::string& path) {
-  const auto& specs = model.parameters();
   if (file.values.num_slots() != static_cast<int>(specs.size())) {
     return InvalidInput(path + ": the file has " +
                         std::to_string(file.values.num_slots()) +
-                        " parameters per device; model '" + model.name() +
+                        " parameters per device; model '" + model_name +
                         "' has " + std::to_string(specs.size()));
   }
   for (size_t s = 0; s < specs.size(); ++s) {
     if (file.parameter_names[s] != specs[s].name) {
       return InvalidInput(path + ": parameter " + std::to_string(s + 1) +
                           " is '" + file.parameter_names[s] + "'; model '" +
-                          model.name() + "' expects '" + specs[s].name + "'");
+                          model_name + "' expects '" + specs[s].name + "'");
     }
   }
   return Status::Ok();
 }
 
+Status CheckParameterFile(const ParameterFile& file, const Model& model,
+                          const std::string& path) {
+  return CheckParameterFile(file, model.name(), model.parameters(), path);
+}
+
 ParameterValues MapParameters(const ParameterFile& file,
                               const PairObservations& obs,
                               std::vector<std::string>* missing) {
+  return MapParameters(file, obs.devices, missing);
+}
+
+ParameterValues MapParameters(const ParameterFile& file,
+                              const DeviceRegistry& devices,
+                              std::vector<std::string>* missing) {
   const int slots = file.values.num_slots();
   std::vector<double> zeros(slots, 0.0);
-  ParameterValues out(obs.devices.size(), zeros);
+  ParameterValues out(devices.size(), zeros);
   std::unordered_map<std::string, int32_t> index;
   for (size_t d = 0; d < file.devices.size(); ++d) {
     index[file.devices[d]] = static_cast<int32_t>(d);
   }
-  for (int32_t d = 0; d < obs.devices.size(); ++d) {
-    auto it = index.find(obs.devices.name(d));
+  for (int32_t d = 0; d < devices.size(); ++d) {
+    auto it = index.find(devices.name(d));
     for (int s = 0; s < slots; ++s) {
       if (it == index.end()) {
         out.set_status(d, s, ParameterStatus::kUnidentified);
@@ -322,7 +376,7 @@ ParameterValues MapParameters(const ParameterFile& file,
         out.set_status(d, s, file.values.status(it->second, s));
       }
     }
-    if (it == index.end() && missing) missing->push_back(obs.devices.name(d));
+    if (it == index.end() && missing) missing->push_back(devices.name(d));
   }
   return out;
 }

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "macrocal/number_format.h"
+
 namespace macrocal::clock {
 
 ClockModel::ClockModel(ClockOptions options) : options_(std::move(options)) {
@@ -15,7 +17,8 @@ ClockModel::ClockModel(ClockOptions options) : options_(std::move(options)) {
   };
 }
 
-Result<std::unique_ptr<Model>> ClockModel::Create(const nlohmann::json& json) {
+Result<std::unique_ptr<EventModel>> ClockModel::Create(
+    const nlohmann::json& json) {
   ClockOptions options;
   if (!json.is_object()) {
     return InvalidArgument("clock model: options must be a JSON object, got " +
@@ -55,18 +58,16 @@ Result<std::unique_ptr<Model>> ClockModel::Create(const nlohmann::json& json) {
           "' (options: unit, skew, time_column, delay_column, centres)");
     }
   }
-  return std::unique_ptr<Model>(new ClockModel(std::move(options)));
+  return std::unique_ptr<EventModel>(new ClockModel(std::move(options)));
 }
 
-PairColumns ClockModel::columns() const {
-  // Not a pair file: receptions are read by ReadReceptions and reduced to
-  // pairs (clock_pairs.h). These names describe the pair store.
-  PairColumns c;
-  c.source = "receiver_a";
-  c.target = "receiver_b";
-  c.value = "tau_b";
-  c.reference = "tau_a";
-  c.weight = "weight";
+EventColumns ClockModel::columns() const {
+  EventColumns c;
+  c.event = "event";
+  c.device = "receiver";
+  c.value = options_.time_column;
+  c.correction = options_.delay_column;
+  c.device_kind = "receiver";
   return c;
 }
 
@@ -94,23 +95,50 @@ nlohmann::json ClockModel::options() const {
   return {{"unit", options_.unit},
           {"skew", options_.skew},
           {"time_column", options_.time_column},
-          {"delay_column", options_.delay_column},
+          {"delay_column",
+           options_.delay_column.empty() ? "none" : options_.delay_column},
           {"centres", centres}};
 }
 
-ReceptionColumns ClockModel::reception_columns() const {
-  ReceptionColumns c;
-  c.time = options_.time_column;
-  c.delay = options_.delay_column;
-  return c;
-}
-
-Result<Receptions> ReadClockReceptions(const nlohmann::json& options,
-                                       const CsvTable& table) {
-  Result<std::unique_ptr<Model>> model = ClockModel::Create(options);
-  if (!model.ok()) return model.status();
-  return ReadReceptions(
-      table, static_cast<const ClockModel&>(**model).reception_columns());
+Result<nlohmann::json> ClockModel::OptionsFromData(
+    const EventObservations& obs) const {
+  std::vector<std::vector<int64_t>> wholes(obs.devices.size());
+  int64_t lo = std::numeric_limits<int64_t>::max();
+  int64_t hi = std::numeric_limits<int64_t>::min();
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    wholes[obs.device[i]].push_back(obs.value[i].whole);
+    lo = std::min(lo, obs.value[i].whole);
+    hi = std::max(hi, obs.value[i].whole);
+  }
+  for (const ExactNumber& t : obs.truth) {
+    lo = std::min(lo, t.whole);
+    hi = std::max(hi, t.whole);
+  }
+  ClockOptions o = options_;
+  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+    std::vector<int64_t>& w = wholes[d];
+    if (w.empty() || o.centres.count(obs.devices.name(d))) continue;
+    std::nth_element(w.begin(),
+                     w.begin() + static_cast<ptrdiff_t>(w.size() / 2), w.end());
+    o.centres[obs.devices.name(d)] = w[w.size() / 2];
+  }
+  // A given centre must stay within int64 differences of the times, as the
+  // times are of each other, so that τ = t − centre and every difference of
+  // centres are exact.
+  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+    auto it = o.centres.find(obs.devices.name(d));
+    if (it == o.centres.end() || lo > hi) continue;
+    int64_t span = 0;
+    if (__builtin_sub_overflow(std::max(hi, it->second),
+                               std::min(lo, it->second), &span)) {
+      return InvalidArgument(
+          "clock model: the centre " + std::to_string(it->second) +
+          " of clock '" + it->first +
+          "' is more than 9223372036854775807 units (2^63 - 1) from the "
+          "times read: differences could not be formed exactly");
+    }
+  }
+  return ClockModel(std::move(o)).options();
 }
 
 Result<std::vector<int64_t>> ClockModel::CentresFor(
@@ -127,62 +155,29 @@ Result<std::vector<int64_t>> ClockModel::CentresFor(
   return c;
 }
 
-void ClockModel::set_device_order(const DeviceRegistry& devices) {
-  Result<std::vector<int64_t>> c = CentresFor(devices);
-  centre_by_index_ = c.ok() ? *c : std::vector<int64_t>();
-}
-
-Status ClockModel::Linearize(const PairObservations& obs,
-                             const ParameterValues& at,
-                             DesignRows* rows) const {
-  (void)at;  // linear in θ
-  if (!obs.has_reference()) {
-    return InvalidArgument(
-        "clock model: pair observations need both local times (reference)");
-  }
+Status ClockModel::LinearizeReadings(const EventObservations& obs,
+                                     const ParameterValues& /*at: linear*/,
+                                     ReadingRows* rows) const {
   Result<std::vector<int64_t>> centre = CentresFor(obs.devices);
   if (!centre.ok()) return centre.status();
   const int64_t n = obs.size();
-  rows->terms = {{1, kOffset}, {0, kOffset}, {1, kSkew}, {0, kSkew}};
-  rows->coefficients.resize(static_cast<size_t>(n) * 4);
-  rows->offset.resize(n);
-  rows->target.assign(n, 0.0);
+  rows->slots = {kOffset, kSkew};
+  rows->coefficients.resize(static_cast<size_t>(n) * 2);
+  rows->offset.assign(n, 0.0);
   for (int64_t i = 0; i < n; ++i) {
-    const double tau_b = obs.value[i], tau_a = obs.reference[i];
-    double* c = &rows->coefficients[i * 4];
-    c[0] = 1;
-    c[1] = -1;
-    c[2] = kPpm * tau_b;
-    c[3] = -kPpm * tau_a;
-    rows->offset[i] = static_cast<double>((*centre)[obs.target[i]] -
-                                          (*centre)[obs.source[i]]) +
-                      (tau_b - tau_a);
+    rows->coefficients[2 * i] = 1.0;
+    rows->coefficients[2 * i + 1] =
+        kPpm * obs.value[i].Minus((*centre)[obs.device[i]]);
   }
   return Status::Ok();
 }
 
-std::vector<double> ClockModel::Calibrate(const PairObservations& obs,
-                                          const ParameterValues& v) const {
-  std::vector<double> out(obs.size(), std::numeric_limits<double>::quiet_NaN());
-  Result<std::vector<int64_t>> centre = CentresFor(obs.devices);
-  if (!centre.ok()) return out;
-  for (int64_t i = 0; i < obs.size(); ++i) {
-    const int32_t a = obs.source[i], b = obs.target[i];
-    if (!v.usable(a, kOffset) || !v.usable(b, kOffset) || !v.usable(a, kSkew) ||
-        !v.usable(b, kSkew)) {
-      continue;
-    }
-    out[i] = static_cast<double>((*centre)[b] - (*centre)[a]) +
-             (obs.value[i] - obs.reference[i]) + v.value(b, kOffset) -
-             v.value(a, kOffset) +
-             kPpm * (v.value(b, kSkew) * obs.value[i] -
-                     v.value(a, kSkew) * obs.reference[i]);
-  }
-  return out;
-}
-
-void ClockModel::NormalizeGauge(const std::vector<int32_t>& devices,
+void ClockModel::NormalizeGauge(const DeviceRegistry& registry,
+                                const std::vector<int32_t>& devices,
                                 ParameterValues* values) const {
+  Result<std::vector<int64_t>> centres = CentresFor(registry);
+  if (!centres.ok()) return;
+  const std::vector<int64_t>& centre = *centres;
   // The clocks whose skew is estimated define the time scale. A held skew
   // is a convention (the clock's times cannot separate it from its offset),
   // so those clocks take no part in either mean: the canonical point does
@@ -190,8 +185,7 @@ void ClockModel::NormalizeGauge(const std::vector<int32_t>& devices,
   // held skew afterwards without changing a prediction (model.h).
   std::vector<int32_t> use, define;
   for (int32_t d : devices) {
-    if (d < static_cast<int32_t>(centre_by_index_.size()) &&
-        values->usable(d, kOffset) && values->usable(d, kSkew)) {
+    if (values->usable(d, kOffset) && values->usable(d, kSkew)) {
       use.push_back(d);
       if (values->status(d, kSkew) != ParameterStatus::kHeld) {
         define.push_back(d);
@@ -202,18 +196,17 @@ void ClockModel::NormalizeGauge(const std::vector<int32_t>& devices,
   const bool any_rate = !define.empty();
   if (!any_rate) define = use;
   // Scale about the epoch C (mean centre, an integer) by β = 1/mean(1+s).
-  const int64_t first = centre_by_index_[define[0]];
+  const int64_t first = centre[define[0]];
   double mean_centre = 0, mean_rate = 0;
   for (int32_t d : define) {
-    mean_centre += static_cast<double>(centre_by_index_[d] - first);
+    mean_centre += static_cast<double>(centre[d] - first);
     mean_rate += 1 + kPpm * values->value(d, kSkew);
   }
   const double count = static_cast<double>(define.size());
   const int64_t epoch = first + std::llround(mean_centre / count);
   const double beta = any_rate ? count / mean_rate : 1.0;
-  double mean_correction = 0;
   for (int32_t d : use) {
-    const double rel = static_cast<double>(centre_by_index_[d] - epoch);
+    const double rel = static_cast<double>(centre[d] - epoch);
     const double s = values->value(d, kSkew);
     // (1 + s')·1e-6 form, kept accurate for small skews.
     const double s_new = (beta * (1 + kPpm * s) - 1) / kPpm;
@@ -221,8 +214,9 @@ void ClockModel::NormalizeGauge(const std::vector<int32_t>& devices,
     values->value(d, kSkew) = s_new;
     values->value(d, kOffset) = o_new;
   }
+  double mean_correction = 0;
   for (int32_t d : define) {
-    const double rel = static_cast<double>(centre_by_index_[d] - epoch);
+    const double rel = static_cast<double>(centre[d] - epoch);
     mean_correction +=
         values->value(d, kOffset) - kPpm * values->value(d, kSkew) * rel;
   }
@@ -230,49 +224,19 @@ void ClockModel::NormalizeGauge(const std::vector<int32_t>& devices,
   for (int32_t d : use) values->value(d, kOffset) -= mean_correction;
 }
 
-Result<std::unique_ptr<ClockModel>> BuildClockModel(
-    const nlohmann::json& options, const Receptions& receptions) {
-  Result<std::unique_ptr<Model>> base = ClockModel::Create(options);
-  if (!base.ok()) return base.status();
-  ClockOptions o = static_cast<ClockModel&>(**base).clock_options();
-  const std::vector<int64_t> median = MedianCentres(receptions);
-  for (int32_t d = 0; d < receptions.receivers.size(); ++d) {
-    o.centres.emplace(receptions.receivers.name(d), median[d]);
+ReportSection ClockModel::Report(const DeviceRegistry& devices,
+                                 const ParameterValues& /*values*/) const {
+  ReportSection r;
+  r.lines.push_back("global = local + offset + skew*1e-6*(local - centre)");
+  r.column_names.push_back("centre [" + options_.unit + "]");
+  std::vector<std::string> column;
+  for (int32_t d = 0; d < devices.size(); ++d) {
+    auto it = options_.centres.find(devices.name(d));
+    column.push_back(it == options_.centres.end() ? std::string()
+                                                  : std::to_string(it->second));
   }
-  // A given centre must stay within int64 differences of the times, as the
-  // times are of each other (ReadReceptions), so that τ = t − centre and
-  // every centre difference are exact.
-  int64_t lo = std::numeric_limits<int64_t>::max();
-  int64_t hi = std::numeric_limits<int64_t>::min();
-  for (const ExactNumber& t : receptions.time) {
-    lo = std::min(lo, t.whole);
-    hi = std::max(hi, t.whole);
-  }
-  for (const ExactNumber& t : receptions.truth) {
-    lo = std::min(lo, t.whole);
-    hi = std::max(hi, t.whole);
-  }
-  for (int32_t d = 0; d < receptions.receivers.size(); ++d) {
-    const int64_t c = o.centres.at(receptions.receivers.name(d));
-    int64_t span = 0;
-    if (__builtin_sub_overflow(std::max(hi, c), std::min(lo, c), &span)) {
-      return InvalidArgument(
-          "clock model: the centre " + std::to_string(c) + " of clock '" +
-          receptions.receivers.name(d) +
-          "' is more than 9223372036854775807 units (2^63 - 1) from the "
-          "times read: differences could not be formed exactly");
-    }
-  }
-  auto model = std::make_unique<ClockModel>(std::move(o));
-  model->set_device_order(receptions.receivers);
-  return model;
-}
-
-double CorrectionAt(const ParameterValues& values, int32_t d, int64_t centre,
-                    const ExactNumber& t) {
-  return values.value(d, ClockModel::kOffset) +
-         ClockModel::kPpm * values.value(d, ClockModel::kSkew) *
-             t.Minus(centre);
+  r.columns.push_back(std::move(column));
+  return r;
 }
 
 }  // namespace macrocal::clock

@@ -70,9 +70,8 @@ Result<ClockSimulation> SimulateClocks(const ClockSimulationOptions& o) {
     sim.offset_ns.push_back(o.offset_sd_ns * normal(rng));
     sim.skew_ppm.push_back(o.skew_sd_ppm * normal(rng));
   }
-  Receptions& r = sim.receptions;
-  for (int i = 0; i < o.clocks; ++i)
-    r.receivers.Intern("c" + std::to_string(i));
+  EventObservations& r = sim.receptions;
+  for (int i = 0; i < o.clocks; ++i) r.devices.Intern("c" + std::to_string(i));
   struct Event {
     long double time;
     int broadcaster;
@@ -91,9 +90,9 @@ Result<ClockSimulation> SimulateClocks(const ClockSimulationOptions& o) {
   int64_t row = 0;
   for (size_t e = 0; e < events.size(); ++e) {
     const Event& ev = events[e];
-    const int32_t id = static_cast<int32_t>(r.event_names.size());
-    r.event_names.push_back("b" + std::to_string(ev.broadcaster) + "e" +
-                            std::to_string(e));
+    const int32_t id = static_cast<int32_t>(r.event_ids.size());
+    r.event_ids.push_back("b" + std::to_string(ev.broadcaster) + "e" +
+                          std::to_string(e));
     const ExactNumber truth = Rounded(ev.time);
     for (int i = 0; i < o.clocks; ++i) {
       if (std::abs(sim.position[i] - (ev.broadcaster + 0.5)) >= o.range) {
@@ -104,8 +103,8 @@ Result<ClockSimulation> SimulateClocks(const ClockSimulationOptions& o) {
               (1.0L + 1e-6L * static_cast<long double>(sim.skew_ppm[i])) +
           o.jitter_ns * normal(rng);
       r.event.push_back(id);
-      r.receiver.push_back(i);
-      r.time.push_back(Rounded(local));
+      r.device.push_back(i);
+      r.value.push_back(Rounded(local));
       r.truth.push_back(truth);
       r.input_row.push_back(row++);
     }
@@ -114,11 +113,11 @@ Result<ClockSimulation> SimulateClocks(const ClockSimulationOptions& o) {
 }
 
 std::string SimulationToCsv(const ClockSimulation& sim) {
-  const Receptions& r = sim.receptions;
+  const EventObservations& r = sim.receptions;
   std::string out = "event,receiver,time,truth\n";
   for (int64_t i = 0; i < r.size(); ++i) {
-    out += r.event_names[r.event[i]] + "," + r.receivers.name(r.receiver[i]) +
-           "," + FormatTime(r.time[i]) + "," + FormatTime(r.truth[i]) + "\n";
+    out += r.event_ids[r.event[i]] + "," + r.devices.name(r.device[i]) + "," +
+           FormatTime(r.value[i]) + "," + FormatTime(r.truth[i]) + "\n";
   }
   return out;
 }
@@ -127,7 +126,7 @@ std::string TrueClocksJson(const ClockSimulation& sim) {
   nlohmann::ordered_json clocks = nlohmann::ordered_json::array();
   for (size_t i = 0; i < sim.offset_ns.size(); ++i) {
     clocks.push_back(
-        {{"clock", sim.receptions.receivers.name(static_cast<int32_t>(i))},
+        {{"clock", sim.receptions.devices.name(static_cast<int32_t>(i))},
          {"offset_at_local_zero_ns", sim.offset_ns[i]},
          {"skew_ppm", sim.skew_ppm[i]},
          {"position", sim.position[i]}});

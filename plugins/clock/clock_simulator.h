@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "clock/receptions.h"
+#include "macrocal/event_observations.h"
 #include "macrocal/status.h"
 
 namespace macrocal::clock {
@@ -36,7 +36,7 @@ struct ClockSimulationOptions {
 };
 
 struct ClockSimulation {
-  Receptions receptions;          // with truth
+  EventObservations receptions;   // with truth
   std::vector<double> offset_ns;  // true, global at local time 0
   std::vector<double> skew_ppm;   // true
   std::vector<double> position;   // on the line

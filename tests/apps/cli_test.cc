@@ -198,7 +198,10 @@ TEST_F(CliTest, FullTofModelFitsAppliesAndRejectsTofOnlyFlags) {
   EXPECT_TRUE(header.ends_with(",calibrated")) << header;
   const RunResult bad = Run("fit --model tof-full --tie-tx-rx " + obs);
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.err.find("not of tof-full"), std::string::npos) << bad.err;
+  // --tie-tx-rx is an option of tof: tof-full's command line has no such
+  // flag.
+  EXPECT_NE(bad.err.find("not expected: --tie-tx-rx"), std::string::npos)
+      << bad.err;
 }
 
 TEST_F(CliTest, UnconstrainedDeviceIsReportedNotInvented) {

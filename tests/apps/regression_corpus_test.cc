@@ -345,6 +345,11 @@ TEST_P(RegressionCorpus, Case) {
       stdin_path = d.value;
     } else if (d.key == "limit-as") {
       limit_kib = std::stol(d.value);
+#if defined(__SANITIZE_ADDRESS__)
+      // AddressSanitizer reserves terabytes of shadow address space at start,
+      // so an address-space limit stops the program before main().
+      GTEST_SKIP() << "address-space limit under AddressSanitizer";
+#endif
     } else if (d.key == "timeout") {
       timeout_s = std::stoi(d.value);
     } else if (d.key != "setup" && d.key != "stderr" && d.key != "stdout" &&

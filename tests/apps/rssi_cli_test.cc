@@ -112,7 +112,8 @@ TEST_F(RssiCliTest, BadInputAndOptions) {
   EXPECT_NE(r.err.find(in + ":3:4 (truth)"), std::string::npos) << r.err;
   r = Run("fit --model rssi --option exponent=sometimes " + NoiseFree());
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("option 'exponent' must be global, receiver or fixed"),
+  EXPECT_NE(r.err.find("option 'exponent' must be one of global, receiver, "
+                       "fixed, got 'sometimes'"),
             std::string::npos)
       << r.err;
   const std::string no_truth =

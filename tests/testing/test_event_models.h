@@ -53,7 +53,7 @@ class LinearSensorModel : public EventModel {
   }
   std::string unit() const override { return "u"; }
   // Mean gain 1 and mean offset 0 over the component.
-  void NormalizeGauge(const std::vector<int32_t>& devices,
+  void NormalizeGauge(const DeviceRegistry&, const std::vector<int32_t>& devices,
                       ParameterValues* values) const override {
     double gain = 0, offset = 0;
     for (int32_t d : devices) gain += values->value(d, 1);

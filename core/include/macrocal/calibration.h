@@ -55,7 +55,9 @@
 
 namespace macrocal {
 
-enum class Method { kNone, kUniform, kIterative, kMean, kJoint };
+// kReference is the chained reference method of event models (event_fit.h);
+// the others are the paper's methods for pair models (above).
+enum class Method { kNone, kUniform, kIterative, kMean, kJoint, kReference };
 const char* ToString(Method method);
 Result<Method> ParseMethod(std::string_view name);
 std::vector<Method> AllMethods();

@@ -80,9 +80,12 @@ class EventModel {
   // The unit of readings and calibrated values, e.g. "ns" or "°C".
   virtual std::string unit() const = 0;
 
-  // As Model::NormalizeGauge (scale gauges).
-  virtual void NormalizeGauge(const std::vector<int32_t>& devices,
+  // As Model::NormalizeGauge (scale gauges); `registry` names the device
+  // indices.
+  virtual void NormalizeGauge(const DeviceRegistry& registry,
+                              const std::vector<int32_t>& devices,
                               ParameterValues* values) const {
+    (void)registry;
     (void)devices;
     (void)values;
   }
@@ -91,6 +94,14 @@ class EventModel {
       const EventObservations& observations,
       const ParameterValues& values) const {
     (void)observations;
+    (void)values;
+    return {};
+  }
+
+  // As Model::Report.
+  virtual ReportSection Report(const DeviceRegistry& devices,
+                               const ParameterValues& values) const {
+    (void)devices;
     (void)values;
     return {};
   }

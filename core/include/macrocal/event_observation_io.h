@@ -41,6 +41,9 @@ struct EventColumns {
 struct EventReadOptions {
   bool require_truth = false;
   bool allow_empty = false;  // accept a table with no rows
+  // Refuse a file in which no event has two readings (nothing to fit);
+  // applying parameters needs no shared event.
+  bool require_shared_event = true;
 };
 
 Result<EventObservations> ReadEventObservations(

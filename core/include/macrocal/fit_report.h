@@ -1,9 +1,15 @@
-// The readable report of a fit (what `macrocal fit` prints on stdout): the
-// method and its stages, the gauge of every connected component, the fit
-// statistics and solver (with timings: this report is not meant to be
-// byte-identical run to run; parameter files are), the uncertainty scale,
-// the notes, and one line per device with every parameter as value ± σ and
-// its status when not estimated.
+// The outputs of a fit (FitOutcome, fit_request.h), for every model:
+//
+// - the readable report (what `macrocal fit` prints on stdout): the method
+//   and its stages, the gauge of every connected component, the fit
+//   statistics and solver (with timings: this report is not meant to be
+//   byte-identical run to run; parameter files are), the uncertainty scale,
+//   the notes, the model's own section (ReportSection), and one line per
+//   device with every parameter as value ± σ and its status when not
+//   estimated;
+// - the parameter file (JSON, parameter_file.h) and its CSV form;
+// - the residuals: every input row with its residual (and robust weight for
+//   pair models), all input columns kept.
 //
 // Components that look alike (same size, rank, gauge directions and what
 // fixes them) share one line with their count and the first few component
@@ -11,18 +17,24 @@
 #ifndef MACROCAL_FIT_REPORT_H_
 #define MACROCAL_FIT_REPORT_H_
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "macrocal/calibration.h"
-#include "macrocal/model.h"
-#include "macrocal/observations.h"
+#include "macrocal/fit_request.h"
+#include "macrocal/parameter_file.h"
+#include "macrocal/status.h"
 
 namespace macrocal {
 
-std::string FitReportText(const Model& model,
-                          const PairObservations& observations,
-                          const CalibrationResult& result);
+std::string FitReportText(const FitOutcome& fit);
+nlohmann::json FitParametersJson(const FitOutcome& fit);
+std::string FitParametersCsv(const FitOutcome& fit);
+// kInvalidArgument after aggregation (rows are no longer the input's).
+Result<std::string> FitResidualsCsv(const FitOutcome& fit);
+// The parameter-file content of a fit, for either kind of model.
+ParameterReport FitParameterReport(const FitOutcome& fit);
 
 // The gauge lines of the report, one per kind of component (see above),
 // each starting with two spaces and without a line break.

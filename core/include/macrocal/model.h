@@ -94,6 +94,15 @@ struct PairColumns {
   bool reference_must_be_positive = false;
 };
 
+// A model's own part of the readable fit report: lines after the notes
+// (e.g. the formula its parameters follow) and extra columns of the device
+// table (e.g. a clock's centre), one text per device.
+struct ReportSection {
+  std::vector<std::string> lines;
+  std::vector<std::string> column_names;
+  std::vector<std::vector<std::string>> columns;  // per column, per device
+};
+
 struct Term {
   int endpoint;  // 0: source device of the row, 1: target device
   int slot;
@@ -173,6 +182,14 @@ class Model {
       const PairObservations& observations,
       const ParameterValues& values) const {
     (void)observations;
+    (void)values;
+    return {};
+  }
+
+  // The model's part of the text report (ReportSection). Default: none.
+  virtual ReportSection Report(const DeviceRegistry& devices,
+                               const ParameterValues& values) const {
+    (void)devices;
     (void)values;
     return {};
   }

@@ -21,6 +21,30 @@
 
 namespace macrocal {
 
+// What a parameter file says, for a model of either kind.
+struct ParameterReport {
+  std::string model_name;
+  nlohmann::json model_options;
+  std::string observation_kind;  // "pairs" or "events"
+  const std::vector<ParameterSpec>* parameters = nullptr;
+  std::vector<std::string> roles;  // by ParameterSpec::role
+  const DeviceRegistry* devices = nullptr;
+  std::vector<int32_t> component;  // per device
+  // Per role, per device: observations in which it plays the role.
+  std::vector<std::vector<int64_t>> observations;
+  const CalibrationResult* result = nullptr;
+  std::string residual_unit;
+  bool nonlinear = false;
+  nlohmann::json extra_fit = nlohmann::json::object();  // more "fit" fields
+};
+
+nlohmann::json ParametersToJson(const ParameterReport& report);
+std::string ParametersToCsv(const ParameterReport& report);
+// The report of a pair model fitted to `observations`.
+ParameterReport PairParameterReport(const Model& model,
+                                    const PairObservations& observations,
+                                    const CalibrationResult& result);
+
 nlohmann::json ParametersToJson(const Model& model,
                                 const PairObservations& observations,
                                 const CalibrationResult& result);
@@ -44,6 +68,10 @@ Result<ParameterFile> ReadParameterFile(const std::string& path);
 Result<ParameterFile> ParseParameterFile(std::string_view text,
                                          const std::string& name);
 // Checks the file's parameters against the model (names, order).
+Status CheckParameterFile(const ParameterFile& file,
+                          const std::string& model_name,
+                          const std::vector<ParameterSpec>& specs,
+                          const std::string& path);
 Status CheckParameterFile(const ParameterFile& file, const Model& model,
                           const std::string& path);
 
@@ -51,6 +79,9 @@ Status CheckParameterFile(const ParameterFile& file, const Model& model,
 // file does not know get unidentified parameters and are listed in `missing`.
 ParameterValues MapParameters(const ParameterFile& file,
                               const PairObservations& observations,
+                              std::vector<std::string>* missing);
+ParameterValues MapParameters(const ParameterFile& file,
+                              const DeviceRegistry& devices,
                               std::vector<std::string>* missing);
 
 }  // namespace macrocal

@@ -6,43 +6,14 @@
 #include <limits>
 #include <string>
 
+#include "events/chained_reference.h"
 #include "events/event_pairs.h"
+#include "events/event_values.h"
 
 namespace macrocal {
 namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-
-// Every reading's calibrated value relative to its event's first reading
-// (c·(value − value of the first reading) + the rest), so that the doubles
-// stay small; NaN where a parameter it needs is not usable.
-Result<std::vector<double>> RelativeCalibrated(const EventModel& model,
-                                               const EventObservations& obs,
-                                               const ParameterValues& values) {
-  ReadingRows rows;
-  if (Status s = model.LinearizeReadings(obs, values, &rows); !s.ok()) return s;
-  std::vector<int64_t> first(obs.num_events(), -1);
-  for (int64_t i = 0; i < obs.size(); ++i) {
-    if (first[obs.event[i]] < 0) first[obs.event[i]] = i;
-  }
-  const double c = model.reading_coefficient();
-  const int k = rows.num_slots();
-  std::vector<double> out(obs.size(), kNan);
-  for (int64_t i = 0; i < obs.size(); ++i) {
-    double v = rows.offset[i];
-    bool usable = true;
-    for (int s = 0; s < k && usable; ++s) {
-      const int slot = rows.slots[s];
-      usable = values.usable(obs.device[i], slot);
-      v += rows.coefficients[static_cast<size_t>(i) * k + s] *
-           values.value(obs.device[i], slot);
-    }
-    if (!usable) continue;
-    if (c != 0) v += c * obs.value[i].Minus(obs.value[first[obs.event[i]]]);
-    out[i] = v;
-  }
-  return out;
-}
 
 // Residuals against each event's weighted mean, and the statistics of the
 // readings, into `result` (unknowns and priors from the pair fit).
@@ -110,6 +81,26 @@ void CountReadings(const EventObservations& obs,
   }
 }
 
+// `sum` (= an exact reading + `correction`) without the digits the double
+// correction does not have: its fraction rounded to the decimal place of
+// the correction's last significant digit (a relative 2.2e-16).
+ExactNumber RoundedToPrecisionOf(const ExactNumber& sum, double correction) {
+  if (correction == 0) return sum;
+  const double ulp = std::abs(correction) * 2.2e-16;
+  const int digits = std::clamp(
+      static_cast<int>(std::floor(-std::log10(ulp))), 0,
+      ExactNumber::kFractionDigits);
+  int64_t unit = 1;
+  for (int k = digits; k < ExactNumber::kFractionDigits; ++k) unit *= 10;
+  ExactNumber out = sum;
+  out.atto = (sum.atto + unit / 2) / unit * unit;
+  if (out.atto >= ExactNumber::kAttoPerUnit) {
+    out.atto -= ExactNumber::kAttoPerUnit;
+    ++out.whole;
+  }
+  return out;
+}
+
 }  // namespace
 
 Result<EventFitResult> CalibrateEvents(const EventModel& model,
@@ -144,13 +135,18 @@ Result<EventFitResult> CalibrateEvents(const EventModel& model,
     // Per pair; the per-reading residuals below replace them.
     result.calibration.residual.clear();
     result.calibration.robust_weight.clear();
+  } else if (options.method == Method::kReference) {
+    Result<CalibrationResult> fit =
+        FitChainedReference(model, obs, pairs, options);
+    if (!fit.ok()) return fit.status();
+    result.calibration = std::move(fit).value();
   } else {
     return InvalidArgument(std::string("method '") + ToString(options.method) +
                            "' is not available for event observations "
-                           "(none, joint)");
+                           "(none, reference, joint)");
   }
   Result<std::vector<double>> calibrated =
-      RelativeCalibrated(model, obs, result.calibration.values);
+      CalibratedWithinEvents(model, obs, result.calibration.values);
   if (!calibrated.ok()) return calibrated.status();
   CountReadings(obs, *calibrated, options, pair_dof, &result);
   if (result.single_reading_events > 0) {
@@ -181,7 +177,7 @@ std::vector<std::optional<ExactNumber>> CalibrateReadings(
     }
     if (!usable || !std::isfinite(correction)) continue;
     if (c == 1) {
-      out[i] = obs.value[i].Plus(correction);
+      out[i] = RoundedToPrecisionOf(obs.value[i].Plus(correction), correction);
     } else if (c == 0) {
       out[i] = ExactNumber::FromDouble(correction);
     } else {

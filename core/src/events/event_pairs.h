@@ -69,7 +69,7 @@ class EventPairModel : public Model {
   std::string calibrated_unit() const override { return model_.unit(); }
   void NormalizeGauge(const std::vector<int32_t>& devices,
                       ParameterValues* values) const override {
-    model_.NormalizeGauge(devices, values);
+    model_.NormalizeGauge(readings_.devices, devices, values);
   }
   std::vector<std::string> PlausibilityNotes(
       const PairObservations& observations,

@@ -1,0 +1,66 @@
+// Fitting a model to a file: what `macrocal fit` does, as one library call,
+// for every model the registry knows (pairs or events). The command-line
+// program turns its flags into a FitRequest and FitOutcome into output; the
+// Python package does the same.
+//
+// Steps: create the model from the registry with the options; read the
+// observations ("-": standard input) with the model's columns; for event
+// models complete the options from the data (a clock's centres) and
+// re-create the model with them; aggregate repeated pair observations if
+// asked; add the holds, priors and anchors; fit (Calibrate or
+// CalibrateEvents).
+#ifndef MACROCAL_FIT_REQUEST_H_
+#define MACROCAL_FIT_REQUEST_H_
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "macrocal/calibration.h"
+#include "macrocal/constraints.h"
+#include "macrocal/dataset.h"
+#include "macrocal/model_instance.h"
+#include "macrocal/registry.h"
+#include "macrocal/repeated_observations.h"
+
+namespace macrocal {
+
+struct FitRequest {
+  std::string model = "tof";
+  nlohmann::json model_options = nlohmann::json::object();
+  std::string input;
+  // Method (empty method list: the model's default), gauge, reference,
+  // loss, uncertainty, ...; the holds and priors of `constraints` are added.
+  CalibrationOptions calibration;
+  bool method_given = false;  // false: the model's default method
+  ConstraintSources constraints;
+  Aggregation aggregate = Aggregation::kNone;  // pair models only
+};
+
+// What an event fit counts that the pair machinery does not.
+struct EventCounts {
+  int64_t readings_used = 0;
+  int32_t events = 0;
+  int32_t events_used = 0;
+  int32_t single_reading_events = 0;
+  int64_t pair_rows = 0;
+};
+
+struct FitOutcome {
+  ModelInstance model;  // as fitted (event models: options from the data)
+  Dataset data;         // pairs aggregated when asked
+  int64_t input_rows = 0;
+  bool aggregated = false;
+  CalibrationResult result;
+  EventCounts events;  // event models
+  // Per observation (pairs: per row of data.pairs; events: per reading):
+  // residual in the model's residual unit (NaN where not used).
+  std::vector<double> residual;
+};
+
+Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request);
+
+}  // namespace macrocal
+
+#endif  // MACROCAL_FIT_REQUEST_H_

@@ -1,0 +1,86 @@
+#include "macrocal/fit_request.h"
+
+#include <algorithm>
+
+#include "macrocal/event_fit.h"
+#include "macrocal/number_format.h"
+
+namespace macrocal {
+
+Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
+  Result<ModelInstance> model =
+      CreateModel(registry, request.model, request.model_options);
+  if (!model.ok()) return model.status();
+  CalibrationOptions options = request.calibration;
+  if (!request.method_given) options.method = model->plugin->methods.front();
+  if (Status s = CheckMethod(*model->plugin, options.method); !s.ok()) return s;
+  if (Status s = options.Validate(); !s.ok()) return s;
+  DatasetOptions read;
+  // Pair models fit to their known answers; for event models a truth is
+  // for evaluation only.
+  read.require_truth = model->kind() == ObservationKind::kPairs &&
+                       options.method != Method::kNone;
+  Result<Dataset> data = ReadDataset(*model, request.input, read);
+  if (!data.ok()) return data.status();
+  FitOutcome out;
+  out.input_rows = data->size();
+  if (model->kind() == ObservationKind::kEvents) {
+    // Complete the options from the data and re-create the model.
+    Result<nlohmann::json> filled = model->event->OptionsFromData(data->events);
+    if (!filled.ok()) return filled.status();
+    Result<ModelInstance> refit = CreateModel(registry, request.model, *filled);
+    if (!refit.ok()) return refit.status();
+    model = std::move(refit);
+  }
+  std::string aggregation_note;
+  if (request.aggregate != Aggregation::kNone) {
+    if (model->kind() != ObservationKind::kPairs) {
+      return InvalidArgument(
+          "aggregating repeated measurements is for pair models; model '" +
+          request.model + "' reads events");
+    }
+    AggregatedObservations grouped =
+        AggregateRepeatedObservations(data->pairs, request.aggregate);
+    std::vector<double> sd = grouped.within_sd;
+    std::nth_element(sd.begin(),
+                     sd.begin() + static_cast<std::ptrdiff_t>(sd.size() / 2),
+                     sd.end());
+    aggregation_note =
+        "aggregate " + std::string(ToString(request.aggregate)) + ": " +
+        std::to_string(data->pairs.size()) + " rows became " +
+        std::to_string(grouped.observations.size()) +
+        " pair observations; median within-pair SD of the readings " +
+        FormatSignificant(sd.empty() ? 0.0 : sd[sd.size() / 2], 4) +
+        " (unit of " + model->pair->columns().value + ")";
+    data->pairs = std::move(grouped.observations);
+    out.aggregated = true;
+  }
+  if (Status s = AddConstraints(request.constraints, *model, data->devices(),
+                                &options);
+      !s.ok()) {
+    return s;
+  }
+  if (model->kind() == ObservationKind::kPairs) {
+    Result<CalibrationResult> r = Calibrate(*model->pair, data->pairs, options);
+    if (!r.ok()) return r.status();
+    out.result = std::move(r).value();
+    out.residual = out.result.residual;
+  } else {
+    Result<EventFitResult> r =
+        CalibrateEvents(*model->event, data->events, options);
+    if (!r.ok()) return r.status();
+    out.result = std::move(r->calibration);
+    out.residual = std::move(r->residual);
+    out.events.readings_used = r->readings_used;
+    out.events.events = data->events.num_events();
+    out.events.events_used = r->events_used;
+    out.events.single_reading_events = r->single_reading_events;
+    out.events.pair_rows = r->pair_rows;
+  }
+  if (!aggregation_note.empty()) out.result.notes.push_back(aggregation_note);
+  out.model = std::move(model).value();
+  out.data = std::move(data).value();
+  return out;
+}
+
+}  // namespace macrocal
