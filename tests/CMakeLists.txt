@@ -41,7 +41,7 @@ endfunction()
 
 macrocal_add_test_dir(core)
 macrocal_add_test_dir(plugins/ranging)
-# macrocal_add_test_dir(plugins/clock)  # being ported to the event core
+macrocal_add_test_dir(plugins/clock)
 macrocal_add_test_dir(apps)
 
 # The regression corpus (regression/README.md): one test per case file,

@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <random>
+
+#include "clock/clock_model.h"
 
 namespace macrocal::clock {
 
@@ -123,19 +127,63 @@ std::string SimulationToCsv(const ClockSimulation& sim) {
 }
 
 std::string TrueClocksJson(const ClockSimulation& sim) {
-  nlohmann::ordered_json clocks = nlohmann::ordered_json::array();
-  for (size_t i = 0; i < sim.offset_ns.size(); ++i) {
-    clocks.push_back(
-        {{"clock", sim.receptions.devices.name(static_cast<int32_t>(i))},
-         {"offset_at_local_zero_ns", sim.offset_ns[i]},
-         {"skew_ppm", sim.skew_ppm[i]},
-         {"position", sim.position[i]}});
+  using nlohmann::ordered_json;
+  // In the model's terms: the correction at every clock's centre (the
+  // median integer part of its times, as a fit finds it) and the skew,
+  // relative to the true global time.
+  std::map<std::string, int64_t> centres;
+  Result<std::unique_ptr<EventModel>> model =
+      ClockModel::Create(nlohmann::json::object());
+  if (model.ok()) {
+    Result<nlohmann::json> filled = (*model)->OptionsFromData(sim.receptions);
+    if (filled.ok()) {
+      for (const auto& [clock, centre] : (*filled)["centres"].items()) {
+        centres[clock] = centre.get<int64_t>();
+      }
+    }
   }
-  nlohmann::ordered_json j = {
-      {"model", "clock"},
-      {"convention", "global = offset + (1 + skew*1e-6) * local, ns"},
+  ordered_json devices = ordered_json::array();
+  for (size_t i = 0; i < sim.offset_ns.size(); ++i) {
+    const std::string id = sim.receptions.devices.name(static_cast<int32_t>(i));
+    const auto it = centres.find(id);
+    const long double centre =
+        it == centres.end() ? 0.0L : static_cast<long double>(it->second);
+    const double offset = static_cast<double>(sim.offset_ns[i] +
+                                              1e-6L * sim.skew_ppm[i] * centre);
+    devices.push_back(
+        {{"id", id},
+         {"position", sim.position[i]},
+         {"offset_at_local_zero_ns", sim.offset_ns[i]},
+         {"parameters",
+          {{"offset", {{"value", offset}, {"unit", "ns"}, {"status", "true"}}},
+           {"skew",
+            {{"value", sim.skew_ppm[i]},
+             {"unit", "ppm"},
+             {"status", "true"}}}}}});
+  }
+  ordered_json centre_json = ordered_json::object();
+  for (const auto& [clock, centre] : centres) centre_json[clock] = centre;
+  ordered_json j = {
+      {"format", "macrocal-parameters"},
+      {"version", 1},
+      {"model",
+       {{"name", "clock"},
+        {"options",
+         {{"centres", centre_json},
+          {"delay_column", "delay"},
+          {"skew", true},
+          {"time_column", "time"},
+          {"unit", "ns"}}}}},
+      {"method", "truth"},
+      {"convention",
+       "global = local + offset + skew*1e-6*(local - centre), ns; true global "
+       "time"},
       {"seed", sim.options.seed},
-      {"clocks", clocks}};
+      {"parameters",
+       ordered_json::array(
+           {{{"name", "offset"}, {"unit", "ns"}, {"default", 0.0}},
+            {{"name", "skew"}, {"unit", "ppm"}, {"default", 0.0}}})},
+      {"devices", std::move(devices)}};
   return j.dump(2) + "\n";
 }
 

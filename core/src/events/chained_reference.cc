@@ -27,6 +27,64 @@ using EdgeKey = std::pair<int32_t, int32_t>;
 
 EdgeKey Key(int32_t a, int32_t b) { return {std::min(a, b), std::max(a, b)}; }
 
+// The model's NormalizeGauge on one component, then every held parameter
+// back at its held value: a held parameter is a convention the device's
+// readings cannot separate from its other parameters, so the device's
+// estimated parameters absorb the move (least squares over its readings,
+// exact when the held direction is invisible) and no calibrated reading
+// changes.
+void NormalizeKeepingHeld(const EventModel& model, const EventObservations& obs,
+                          const ReadingRows& rows,
+                          const std::vector<int32_t>& devices,
+                          ParameterValues* values) {
+  const int k = rows.num_slots();
+  std::map<int32_t, std::vector<std::pair<int, double>>> held;
+  for (int32_t d : devices) {
+    for (int t = 0; t < k; ++t) {
+      const int s = rows.slots[t];
+      if (values->status(d, s) == ParameterStatus::kHeld) {
+        held[d].push_back({t, values->value(d, s)});
+      }
+    }
+  }
+  model.NormalizeGauge(obs.devices, devices, values);
+  if (held.empty()) return;
+  std::map<int32_t, std::vector<int64_t>> readings;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    if (held.count(obs.device[i])) readings[obs.device[i]].push_back(i);
+  }
+  for (const auto& [d, slots_held] : held) {
+    std::vector<int> free;
+    for (int t = 0; t < k; ++t) {
+      if (values->status(d, rows.slots[t]) == ParameterStatus::kEstimated) {
+        free.push_back(t);
+      }
+    }
+    const std::vector<int64_t>& mine = readings[d];
+    const int m = static_cast<int>(free.size());
+    Eigen::MatrixXd a(static_cast<Eigen::Index>(mine.size()), m);
+    Eigen::VectorXd b(static_cast<Eigen::Index>(mine.size()));
+    for (size_t r = 0; r < mine.size(); ++r) {
+      const double* row = &rows.coefficients[static_cast<size_t>(mine[r]) * k];
+      const double w = std::sqrt(obs.weight_of(mine[r]));
+      double change = 0;
+      for (const auto& [t, value] : slots_held) {
+        change += row[t] * (value - values->value(d, rows.slots[t]));
+      }
+      b(static_cast<Eigen::Index>(r)) = -w * change;
+      for (int f = 0; f < m; ++f) {
+        a(static_cast<Eigen::Index>(r), f) = w * row[free[f]];
+      }
+    }
+    for (const auto& [t, value] : slots_held) {
+      values->value(d, rows.slots[t]) = value;
+    }
+    if (m == 0 || mine.empty()) continue;
+    const Eigen::VectorXd x = a.completeOrthogonalDecomposition().solve(b);
+    for (int f = 0; f < m; ++f) values->value(d, rows.slots[free[f]]) += x(f);
+  }
+}
+
 }  // namespace
 
 Result<CalibrationResult> FitChainedReference(
@@ -347,7 +405,7 @@ Result<CalibrationResult> FitChainedReference(
           }
         }
       }
-      model.NormalizeGauge(obs.devices, devices, &values);
+      NormalizeKeepingHeld(model, obs, rows, devices, &values);
       cg.reference.clear();
       cg.pinned.clear();
     }

@@ -55,31 +55,46 @@ TEST_F(ClockCli, SimulateFitCompare) {
           dir_.string());
   ASSERT_EQ(s.code, 0) << s.err;
   const auto truth = nlohmann::json::parse(Slurp(Path("truth.json")));
-  EXPECT_EQ(truth["clocks"].size(), 10u);
+  EXPECT_EQ(truth["devices"].size(), 10u);
   CliRun f =
       Cli("fit --model clock --method joint -o " + Path("p.json") + " " + csv,
           dir_.string());
   ASSERT_EQ(f.code, 0) << f.err;
   const auto j = nlohmann::json::parse(Slurp(Path("p.json")));
-  EXPECT_EQ(j["strategy"], "joint");
-  EXPECT_EQ(j["gauge"], "sum-to-zero");
-  EXPECT_EQ(j["clocks"].size(), 10u);
-  EXPECT_EQ(j["clocks"][0]["skew"]["unit"], "ppm");
-  EXPECT_EQ(j["clocks"][0]["offset"]["unit"], "ns");
+  EXPECT_EQ(j["format"], "macrocal-parameters");
+  EXPECT_EQ(j["method"], "joint");
+  EXPECT_EQ(j["gauge"]["policy"], "sum-to-zero");
+  ASSERT_EQ(j["devices"].size(), 10u);
+  EXPECT_EQ(j["devices"][0]["parameters"]["skew"]["unit"], "ppm");
+  EXPECT_EQ(j["devices"][0]["parameters"]["offset"]["unit"], "ns");
+  EXPECT_EQ(j["model"]["options"]["centres"].size(), 10u);
+  // The same parameters apply to the receptions: every time corrected.
+  CliRun a = Cli("apply --params " + Path("p.json") + " -o " +
+                     Path("corrected.csv") + " " + csv,
+                 dir_.string());
+  ASSERT_EQ(a.code, 0) << a.err;
+  const std::string corrected = Slurp(Path("corrected.csv"));
+  EXPECT_EQ(corrected.substr(0, corrected.find('\n')),
+            "event,receiver,time,truth,calibrated");
   CliRun t =
       Cli("fit --model clock --method reference --gauge reference "
           "--reference c3 " +
               csv,
           dir_.string());
   ASSERT_EQ(t.code, 0) << t.err;
-  EXPECT_NE(t.out.find("reference c3"), std::string::npos) << t.out;
   EXPECT_NE(t.out.find("skew[c3] = 0"), std::string::npos) << t.out;
   CliRun c = Cli("compare --model clock --format json " + csv, dir_.string());
   ASSERT_EQ(c.code, 0) << c.err;
   const auto cj = nlohmann::json::parse(c.out);
+  EXPECT_EQ(cj["kind"], "events");
   EXPECT_LE(
-      cj["strategies"]["joint"]["heldout"]["rms"].get<double>(),
-      cj["strategies"]["reference"]["heldout"]["rms"].get<double>() * 1.0001);
+      cj["methods"]["joint"]["heldout"]["rmse"].get<double>(),
+      cj["methods"]["reference"]["heldout"]["rmse"].get<double>() * 1.0001);
+  CliRun blocked =
+      Cli("compare --model clock --folds blocked " + csv, dir_.string());
+  ASSERT_EQ(blocked.code, 0) << blocked.err;
+  EXPECT_NE(blocked.out.find("contiguous blocks"), std::string::npos)
+      << blocked.out;
 }
 
 // The table of a text report (from the header line on; the lines above it
@@ -131,15 +146,16 @@ TEST_F(ClockCli, UnixNanosecondTimesInEitherNotationGiveIdenticalResults) {
                    dir_.string());
     ASSERT_EQ(r.code, 0) << r.err;
     const std::string text = Slurp(Path("p.json"));
-    EXPECT_NE(text.find("\"centre\": 1700000001000000150"), std::string::npos)
+    EXPECT_NE(text.find("\"b\": 1700000001000000150"), std::string::npos)
         << text;
     const auto j = nlohmann::json::parse(text);
-    ASSERT_EQ(j["clocks"].size(), 2u);
-    const auto& b = j["clocks"][1];
-    EXPECT_EQ(b["clock"], "b");
-    EXPECT_EQ(b["centre"].get<int64_t>(), 1700000001000000150);
-    EXPECT_NEAR(b["offset"]["value"].get<double>(), -120, 1e-6);
-    EXPECT_NEAR(b["skew"]["value"].get<double>(), -0.005, 1e-9);
+    ASSERT_EQ(j["devices"].size(), 2u);
+    const auto& b = j["devices"][1];
+    EXPECT_EQ(b["id"], "b");
+    EXPECT_EQ(j["model"]["options"]["centres"]["b"].get<int64_t>(),
+              1700000001000000150);
+    EXPECT_NEAR(b["parameters"]["offset"]["value"].get<double>(), -120, 1e-6);
+    EXPECT_NEAR(b["parameters"]["skew"]["value"].get<double>(), -0.005, 1e-9);
   }
 }
 
@@ -152,8 +168,7 @@ TEST_F(ClockCli, TimesBeyondInt64AreRefusedWithTheirPosition) {
   EXPECT_NE(r.err.find("out of range"), std::string::npos) << r.err;
 }
 
-TEST_F(ClockCli, HoldsAndPriorsAreRefusedNotIgnored) {
-  // Ignored, a hold would be reported with another value than the one held.
+TEST_F(ClockCli, HoldsAndPriorsReachClocksThroughTheCore) {
   const std::string csv = Path("clk.csv");
   ASSERT_EQ(Cli("simulate clock --seed 7 --clocks 4 --broadcasters 1 "
                 "--events 10 -o " +
@@ -161,14 +176,23 @@ TEST_F(ClockCli, HoldsAndPriorsAreRefusedNotIgnored) {
                 dir_.string())
                 .code,
             0);
-  for (const char* flag : {"--hold c1:skew=0", "--prior c1:offset=0,1",
-                           "--aggregate median", "--uncertainty off"}) {
-    CliRun r = Cli(std::string("fit --model clock ") + flag + " " + csv,
-                   dir_.string());
-    EXPECT_EQ(r.code, 2) << flag;
-    EXPECT_NE(r.err.find("not available for --model clock"), std::string::npos)
-        << flag << ": " << r.err;
+  CliRun h =
+      Cli("fit --model clock --hold c1:skew=2 -o " + Path("h.json") + " " + csv,
+          dir_.string());
+  ASSERT_EQ(h.code, 0) << h.err;
+  const auto j = nlohmann::json::parse(Slurp(Path("h.json")));
+  for (const auto& d : j["devices"]) {
+    if (d["id"] != "c1") continue;
+    EXPECT_EQ(d["parameters"]["skew"]["value"].get<double>(), 2.0);
+    EXPECT_EQ(d["parameters"]["skew"]["status"], "anchored");
   }
+  CliRun p =
+      Cli("fit --model clock --prior c1:offset=0,1 " + csv, dir_.string());
+  EXPECT_EQ(p.code, 0) << p.err;
+  // Aggregation of repeated pairs means nothing for events: refused.
+  CliRun a = Cli("fit --model clock --aggregate median " + csv, dir_.string());
+  EXPECT_EQ(a.code, 2);
+  EXPECT_NE(a.err.find("reads events"), std::string::npos) << a.err;
 }
 
 TEST_F(ClockCli, BadInputNamesFileLineColumnAndExitsTwo) {
@@ -179,10 +203,11 @@ TEST_F(ClockCli, BadInputNamesFileLineColumnAndExitsTwo) {
   EXPECT_NE(r.err.find(csv + ":3:3"), std::string::npos) << r.err;
   CliRun m = Cli("fit --model clock --method iterative " + csv, dir_.string());
   EXPECT_EQ(m.code, 2);
-  EXPECT_NE(m.err.find("unknown clock strategy"), std::string::npos) << m.err;
+  EXPECT_NE(m.err.find("not available for model 'clock'"), std::string::npos)
+      << m.err;
   CliRun o = Cli("fit --model clock --option unit=h " + csv, dir_.string());
   EXPECT_EQ(o.code, 2);
-  EXPECT_NE(o.err.find("unit must be ns or s"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("must be one of ns, s"), std::string::npos) << o.err;
 }
 
 }  // namespace
