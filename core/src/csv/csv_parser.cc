@@ -6,24 +6,22 @@
 
 #include <algorithm>
 #include <array>
-#include <cerrno>
-#include <charconv>
-#include <cmath>
 #include <cstdint>
-#include <cstdlib>
 #include <cstring>
 #include <iterator>
 #include <limits>
 #include <string>
 #include <string_view>
-#include <system_error>
 #include <unordered_map>
 #include <utility>
 
+#include "csv/csv_chars.h"
 #include "huge_pages.h"
-#include "macrocal/input_file.h"
 
 namespace macrocal {
+
+using csv_internal::IsBlank;
+
 namespace {
 
 // A record (a line, or several joined by line breaks in quoted fields) may
@@ -41,8 +39,6 @@ constexpr std::array<bool, 256> kStopsUnquoted = [] {
   table[0] = true;
   return table;
 }();
-
-inline bool IsBlank(char c) { return c == ' ' || c == '\t'; }
 
 // The number of '\n' in [begin, end), 16 bytes at a time where SSE2 exists.
 size_t CountNewlines(const char* begin, const char* end) {
@@ -67,61 +63,7 @@ size_t CountNewlines(const char* begin, const char* end) {
   return count + static_cast<size_t>(std::count(begin, end, '\n'));
 }
 
-std::string Quoted(std::string_view text) {
-  constexpr size_t kMaxShown = 64;
-  if (text.size() <= kMaxShown) return "'" + std::string(text) + "'";
-  return "'" + std::string(text.substr(0, kMaxShown)) + "...'";
-}
-
 }  // namespace
-
-Result<CsvTable> CsvTable::ReadFile(const std::string& path) {
-  InputLimits limits;
-  limits.max_line_bytes = kMaxLineBytes;
-  Result<std::string> text = ReadInputFile(path, limits);
-  if (!text.ok()) return text.status();
-  return Parse(std::move(text).value(), InputName(path));
-}
-
-Result<CsvTable> CsvTable::Parse(std::string text, std::string name) {
-  CsvTable table;
-  table.text_ = std::move(text);
-  table.name_ = std::move(name);
-  Status status = table.ParseText();
-  if (!status.ok()) return status;
-  return table;
-}
-
-int64_t CsvTable::LineIndex::operator[](int64_t row) const {
-  // The last run starting at or before `row`.
-  auto it = std::upper_bound(
-      jumps_.begin(), jumps_.end(), row,
-      [](int64_t r, const Jump& jump) { return r < jump.row; });
-  return row + std::prev(it)->offset;
-}
-
-uint64_t CsvTable::RowBegin(int64_t row) const {
-  uint64_t high = 0;
-  if (!row_begin_high_.empty()) {
-    high = static_cast<uint64_t>(
-        std::upper_bound(row_begin_high_.begin(), row_begin_high_.end(), row) -
-        row_begin_high_.begin());
-  }
-  return high << 32 | row_begin_low_[static_cast<size_t>(row)];
-}
-
-void CsvTable::Extent(size_t field, uint32_t* start, uint32_t* length,
-                      bool* escaped) const {
-  if (is_wide_) {
-    *start = wide_[2 * field];
-    *length = wide_[2 * field + 1] & ~kEscapedBit;
-    *escaped = (wide_[2 * field + 1] & kEscapedBit) != 0;
-  } else {
-    *start = narrow_[2 * field];
-    *length = narrow_[2 * field + 1] & 0x7FFFu;
-    *escaped = (narrow_[2 * field + 1] & kNarrowEscapedBit) != 0;
-  }
-}
 
 Status CsvTable::ParseRecord(size_t begin, int64_t line, Record* record) {
   record->extents.clear();
@@ -385,112 +327,6 @@ Status CsvTable::ParseText() {
     row_begin_low_.shrink_to_fit();
   }
   return Status::Ok();
-}
-
-int CsvTable::ColumnIndex(std::string_view column_name) const {
-  for (size_t i = 0; i < header_.size(); ++i) {
-    if (header_[i] == column_name) return static_cast<int>(i);
-  }
-  return -1;
-}
-
-std::string_view CsvTable::Field(int64_t row, int column) const {
-  const size_t field =
-      static_cast<size_t>(row) * header_.size() + static_cast<size_t>(column);
-  uint32_t start;
-  uint32_t length;
-  bool escaped;
-  Extent(field, &start, &length, &escaped);
-  if (escaped) {
-    const auto it = std::lower_bound(
-        escapes_.begin(), escapes_.end(), field,
-        [](const Escape& escape, size_t f) { return escape.field < f; });
-    return std::string_view(unescaped_.data() + it->offset, it->length);
-  }
-  return std::string_view(text_.data() + RowBegin(row) + start, length);
-}
-
-std::string_view CsvTable::RawRow(int64_t row) const {
-  // The row ends after its last field (and that field's closing quote) and
-  // any blanks that follow; a quoted field's text is preceded by its quote.
-  const uint64_t begin = RowBegin(row);
-  uint32_t start;
-  uint32_t length;
-  bool escaped;
-  Extent(static_cast<size_t>(row + 1) * header_.size() - 1, &start, &length,
-         &escaped);
-  const char* const row_text = text_.data() + begin;
-  const char* end = row_text + start + length;
-  if (start > 0 && row_text[start - 1] == '"') ++end;
-  while (IsBlank(*end)) ++end;
-  return std::string_view(row_text, static_cast<size_t>(end - row_text));
-}
-
-std::string CsvTable::Where(int64_t row, int column) const {
-  return name_ + ":" + std::to_string(row_line_[row]) + ":" +
-         std::to_string(column + 1) + " (" +
-         header_[static_cast<size_t>(column)] + ")";
-}
-
-Result<double> ParseFiniteDouble(std::string_view text,
-                                 const std::string& where,
-                                 std::string_view what) {
-  if (text.empty()) {
-    return InvalidInput(where + ": " + std::string(what) + " is empty");
-  }
-  const char* first = text.data();
-  const char* const last = first + text.size();
-  bool sign_ok = true;
-  if (*first == '+') {
-    ++first;
-    // from_chars takes no '+' but a '-' of its own; "+-1" is not a number.
-    sign_ok = first != last && *first != '-';
-  }
-  double value = 0.0;
-  std::from_chars_result result{first, std::errc::invalid_argument};
-  if (sign_ok) {
-    result = std::from_chars(first, last, value, std::chars_format::general);
-  }
-  if (result.ec == std::errc::result_out_of_range && result.ptr == last) {
-    // Well-formed but beyond double range. Underflow is a tiny finite value:
-    // take strtod's nearest double (0 or a subnormal); overflow is refused.
-    const std::string copy(first, last);
-    const double nearest = std::strtod(copy.c_str(), nullptr);
-    if (std::isinf(nearest)) {
-      return InvalidInput(where + ": " + std::string(what) + " " +
-                          Quoted(text) +
-                          " is not finite (too large for a double)");
-    }
-    return nearest;
-  }
-  if (result.ec != std::errc() || result.ptr != last) {
-    return InvalidInput(where + ": " + std::string(what) + " " + Quoted(text) +
-                        " is not a number");
-  }
-  if (!std::isfinite(value)) {
-    return InvalidInput(where + ": " + std::string(what) + " " + Quoted(text) +
-                        " is not finite");
-  }
-  return value;
-}
-
-std::string CsvEscape(std::string_view field) {
-  // Quoted when a reader would otherwise split or alter it: a separator, a
-  // quote or a line break inside, or spaces/tabs at either end (which an
-  // unquoted field loses to trimming).
-  const bool needs_quotes =
-      field.find_first_of(",\"\r\n") != std::string_view::npos ||
-      (!field.empty() && (IsBlank(field.front()) || IsBlank(field.back())));
-  if (!needs_quotes) return std::string(field);
-  std::string out;
-  out.reserve(field.size() + 2);
-  out.push_back('"');
-  for (char c : field) {
-    if (c == '"') out.push_back('"');
-    out.push_back(c);
-  }
-  out.push_back('"');
-  return out;
 }
 
 }  // namespace macrocal

@@ -1,0 +1,84 @@
+#include "solver/cholmod_support.h"
+
+#include <mutex>
+
+#include "huge_pages.h"
+
+namespace macrocal::solver_internal {
+
+const char* OrderingName(int ordering) {
+  switch (ordering) {
+    case CHOLMOD_NATURAL:
+      return "natural";
+    case CHOLMOD_GIVEN:
+      return "given";
+    case CHOLMOD_AMD:
+      return "AMD";
+    case CHOLMOD_METIS:
+      return "METIS";
+    case CHOLMOD_NESDIS:
+      return "NESDIS";
+    case CHOLMOD_COLAMD:
+      return "COLAMD";
+    case CHOLMOD_POSTORDERED:
+      return "postordered";
+    default:
+      return "unknown";
+  }
+}
+
+namespace {
+
+// --- Transparent huge pages for CHOLMOD's large blocks ----------------------
+//
+// CHOLMOD writes its large blocks (the factor, the permuted copies of the
+// system) right after allocating them, so a large solve spends much of its
+// time in page faults (huge_pages.h). The allocator stays malloc; only the
+// advice is added.
+
+#if defined(SUITESPARSE_MAIN_VERSION) && SUITESPARSE_MAIN_VERSION < 7
+void* (*previous_malloc)(size_t) = nullptr;
+void* (*previous_calloc)(size_t, size_t) = nullptr;
+void* (*previous_realloc)(void*, size_t) = nullptr;
+
+void* AdvisedMalloc(size_t bytes) {
+  void* p = previous_malloc(bytes);
+  AdviseHugePages(p, bytes);
+  return p;
+}
+void* AdvisedCalloc(size_t count, size_t size) {
+  void* p = previous_calloc(count, size);
+  size_t bytes = 0;
+  if (!__builtin_mul_overflow(count, size, &bytes)) AdviseHugePages(p, bytes);
+  return p;
+}
+void* AdvisedRealloc(void* old, size_t bytes) {
+  void* p = previous_realloc(old, bytes);
+  AdviseHugePages(p, bytes);
+  return p;
+}
+#endif
+
+}  // namespace
+
+// Wraps SuiteSparse's allocation functions (process-wide) once, before the
+// first solve; free is untouched, so blocks from before stay valid.
+void UseHugePagesForLargeBlocks() {
+#if defined(SUITESPARSE_MAIN_VERSION) && SUITESPARSE_MAIN_VERSION < 7
+  static std::once_flag once;
+  std::call_once(once, [] {
+    previous_malloc = SuiteSparse_config.malloc_func;
+    previous_calloc = SuiteSparse_config.calloc_func;
+    previous_realloc = SuiteSparse_config.realloc_func;
+    if (previous_malloc == nullptr || previous_calloc == nullptr ||
+        previous_realloc == nullptr) {
+      return;
+    }
+    SuiteSparse_config.malloc_func = AdvisedMalloc;
+    SuiteSparse_config.calloc_func = AdvisedCalloc;
+    SuiteSparse_config.realloc_func = AdvisedRealloc;
+  });
+#endif
+}
+
+}  // namespace macrocal::solver_internal

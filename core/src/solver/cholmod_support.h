@@ -1,0 +1,104 @@
+// Internal to the sparse solver (sparse_least_squares.cc): a CHOLMOD
+// session, the fill-reducing ordering on the compressed column graph, the
+// selected covariance entries from a factor, and the process settings the
+// solve uses (huge pages, serial OpenMP regions). Not installed.
+#ifndef MACROCAL_SOLVER_CHOLMOD_SUPPORT_H_
+#define MACROCAL_SOLVER_CHOLMOD_SUPPORT_H_
+
+#include <cholmod.h>
+#include <dlfcn.h>
+
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "macrocal/sparse_least_squares.h"
+#include "macrocal/status.h"
+
+namespace macrocal::solver_internal {
+
+using Index = SuiteSparse_long;
+
+// Owns a cholmod_common for the duration of one solve.
+class CholmodSession {
+ public:
+  CholmodSession() {
+    cholmod_l_start(&common_);
+    common_.print = 0;
+    common_.error_handler = nullptr;  // errors come back through status
+    common_.postorder = true;
+  }
+  ~CholmodSession() { cholmod_l_finish(&common_); }
+  CholmodSession(const CholmodSession&) = delete;
+  CholmodSession& operator=(const CholmodSession&) = delete;
+  cholmod_common* get() { return &common_; }
+
+ private:
+  cholmod_common common_;
+};
+
+// CHOLMOD's name of an ordering method (CHOLMOD_AMD: "AMD").
+const char* OrderingName(int ordering);
+
+// Wraps SuiteSparse's allocation functions (process-wide) once, before the
+// first solve, so that large blocks get transparent huge pages.
+void UseHugePagesForLargeBlocks();
+
+// --- CHOLMOD's own OpenMP loops ---------------------------------------------
+//
+// CHOLMOD runs some supernodal loops (clearing and assembling a supernode)
+// with a fixed team of CHOLMOD_OMP_NUM_THREADS threads (4 in Debian's
+// build). With fewer cores than that the teams oversubscribe the machine, and
+// tens of thousands of small parallel regions cost more than they save
+// (about a third of the factorisation time on two cores). There this thread's
+// parallel regions are made inactive for the solve, so CHOLMOD's loops run
+// serially; a pthreads or serial BLAS, where the flops are, is unaffected.
+// The OpenMP runtime is looked up, not linked: a CHOLMOD without OpenMP has
+// none, and then nothing changes.
+class SerialOpenMpRegions {
+ public:
+  SerialOpenMpRegions() {
+    if (std::thread::hardware_concurrency() >= CHOLMOD_OMP_NUM_THREADS) return;
+    auto get = reinterpret_cast<int (*)()>(
+        dlsym(RTLD_DEFAULT, "omp_get_max_active_levels"));
+    auto set = reinterpret_cast<void (*)(int)>(
+        dlsym(RTLD_DEFAULT, "omp_set_max_active_levels"));
+    if (get == nullptr || set == nullptr) return;
+    saved_ = get();
+    set_ = set;
+    set_(0);  // max-active-levels is per thread (OpenMP ≥ 5.0)
+  }
+  ~SerialOpenMpRegions() {
+    if (set_ != nullptr) set_(saved_);
+  }
+  SerialOpenMpRegions(const SerialOpenMpRegions&) = delete;
+  SerialOpenMpRegions& operator=(const SerialOpenMpRegions&) = delete;
+
+ private:
+  void (*set_)(int) = nullptr;
+  int saved_ = 0;
+};
+
+// A fill-reducing ordering of the columns of A for AᵀA by METIS nested
+// dissection on the compressed column graph (nested_dissection.cc); false
+// when METIS cannot be used and CHOLMOD's own orderings should be.
+bool CompressedNestedDissection(const cholmod_sparse& mt,
+                                std::vector<Index>* perm, Index* num_groups);
+
+// Pivot (as a fraction of the unit diagonal) of every column of L, indexed
+// by the original (unpermuted) column.
+std::vector<double> RelativePivots(const cholmod_factor* factor);
+
+// Why the covariance is skipped: the factor is larger than the limit.
+std::string FactorTooLargeForCovariance(double nonzeros, double limit);
+
+// Entries of C = D N⁻¹ D, N = L Lᵀ the factorised scaled normal matrix
+// (sparse_covariance.cc).
+Status ComputeCovariance(const CovarianceRequest& request,
+                         const std::vector<double>& scale,
+                         cholmod_factor* factor, cholmod_common* cc,
+                         CovarianceResult* out);
+
+}  // namespace macrocal::solver_internal
+
+#endif  // MACROCAL_SOLVER_CHOLMOD_SUPPORT_H_

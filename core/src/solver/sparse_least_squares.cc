@@ -1,0 +1,348 @@
+#include "macrocal/sparse_least_squares.h"
+
+#include <sys/mman.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <numeric>
+#include <thread>
+#include <tuple>
+#include <utility>
+
+#include "huge_pages.h"
+#include "macrocal/number_format.h"
+#include "selected_inverse.h"
+#include "solver/cholmod_support.h"
+
+namespace macrocal {
+
+using solver_internal::CholmodSession;
+using solver_internal::CompressedNestedDissection;
+using solver_internal::ComputeCovariance;
+using solver_internal::FactorTooLargeForCovariance;
+using solver_internal::Index;
+using solver_internal::OrderingName;
+using solver_internal::RelativePivots;
+using solver_internal::SerialOpenMpRegions;
+using solver_internal::UseHugePagesForLargeBlocks;
+
+std::vector<double> ColumnNorms(const SparseRows& rows) {
+  std::vector<double> norm2(rows.num_columns, 0.0);
+  for (int64_t i = 0; i < rows.num_rows; ++i) {
+    const double w = rows.weight.empty() ? 1.0 : rows.weight[i];
+    for (int k = 0; k < rows.width; ++k) {
+      const int32_t c = rows.column[i * rows.width + k];
+      if (c < 0) continue;
+      const double a = rows.value[i * rows.width + k];
+      norm2[c] += w * a * a;
+    }
+  }
+  // Squares near the ends of the double range lose the norm (w a² under- or
+  // overflows): those columns are summed again relative to their largest
+  // entry, so the norm is right for data and weights of any scale.
+  constexpr double kSafeLow = 1e-280, kSafeHigh = 1e280;
+  std::vector<double> largest;
+  for (int32_t c = 0; c < rows.num_columns; ++c) {
+    if (norm2[c] < kSafeLow || !(norm2[c] <= kSafeHigh)) {
+      largest.assign(rows.num_columns, 0.0);
+      break;
+    }
+  }
+  if (!largest.empty()) {
+    std::vector<uint8_t> redo(rows.num_columns, 0);
+    for (int32_t c = 0; c < rows.num_columns; ++c) {
+      redo[c] = norm2[c] < kSafeLow || !(norm2[c] <= kSafeHigh);
+    }
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int64_t i = 0; i < rows.num_rows; ++i) {
+        const double root =
+            rows.weight.empty() ? 1.0 : std::sqrt(rows.weight[i]);
+        for (int k = 0; k < rows.width; ++k) {
+          const int32_t c = rows.column[i * rows.width + k];
+          if (c < 0 || !redo[c]) continue;
+          const double a = std::abs(rows.value[i * rows.width + k]) * root;
+          if (pass == 0) {
+            largest[c] = std::max(largest[c], a);
+          } else if (largest[c] > 0) {
+            const double t = a / largest[c];
+            norm2[c] += t * t;
+          }
+        }
+      }
+      if (pass == 0) {
+        for (int32_t c = 0; c < rows.num_columns; ++c) {
+          if (redo[c]) norm2[c] = 0;
+        }
+      }
+    }
+    std::vector<double> norm(rows.num_columns);
+    for (int32_t c = 0; c < rows.num_columns; ++c) {
+      norm[c] =
+          redo[c] ? largest[c] * std::sqrt(norm2[c]) : std::sqrt(norm2[c]);
+    }
+    return norm;
+  }
+  for (double& v : norm2) v = std::sqrt(v);
+  return norm2;
+}
+
+Result<LeastSquaresSolution> SolveSparseLeastSquares(
+    const SparseRows& rows, const LeastSquaresOptions& options) {
+  const Index n = rows.num_columns;
+  const Index m = rows.num_rows;
+  const int width = rows.width;
+  LeastSquaresSolution solution;
+  solution.x.assign(n, 0.0);
+  if (n == 0) {
+    for (int64_t i = 0; i < m; ++i) {
+      const double w = rows.weight.empty() ? 1.0 : rows.weight[i];
+      solution.weighted_rss += w * rows.rhs[i] * rows.rhs[i];
+    }
+    solution.backend = "none (no unknowns)";
+    return solution;
+  }
+
+  const std::vector<double> norm = ColumnNorms(rows);
+  std::vector<double> scale(n);
+  for (Index j = 0; j < n; ++j) {
+    if (!std::isfinite(norm[j])) {
+      return Status(StatusCode::kNumerical,
+                    "the least-squares system has coefficients or weights "
+                    "that are not finite numbers (unknown " +
+                        std::to_string(j) +
+                        "): the data span a range the solver cannot "
+                        "represent");
+    }
+    if (!(norm[j] > 0)) {
+      return Status(StatusCode::kNumerical,
+                    "internal: unknown " + std::to_string(j) +
+                        " of the least-squares system appears in no "
+                        "observation (the caller must remove it)");
+    }
+    scale[j] = 1.0 / norm[j];
+  }
+
+  UseHugePagesForLargeBlocks();
+  const SerialOpenMpRegions serial_cholmod_loops;
+  CholmodSession session;
+  cholmod_common* cc = session.get();
+
+  // M = (A D)ᵀ √W, an n × m matrix whose column i is row i of A. For a
+  // covariance request, every block adds a column of explicit zeros: it
+  // changes no value of M Mᵀ but puts the block into the factor's pattern,
+  // where the selected inversion computes it.
+  std::vector<std::vector<Index>> block_columns;
+  if (options.covariance != nullptr) {
+    for (const auto& block : options.covariance->blocks) {
+      std::vector<Index> cols(block.begin(), block.end());
+      std::sort(cols.begin(), cols.end());
+      cols.erase(std::unique(cols.begin(), cols.end()), cols.end());
+      if (cols.size() >= 2) block_columns.push_back(std::move(cols));
+    }
+  }
+  Index nnz = 0;
+  for (Index i = 0; i < m * width; ++i) nnz += rows.column[i] >= 0;
+  for (const auto& cols : block_columns) nnz += static_cast<Index>(cols.size());
+  const Index extra = static_cast<Index>(block_columns.size());
+  cholmod_sparse* mt = cholmod_l_allocate_sparse(
+      static_cast<size_t>(n), static_cast<size_t>(m + extra),
+      static_cast<size_t>(nnz),
+      /*sorted=*/1, /*packed=*/1, /*stype=*/0, CHOLMOD_REAL, cc);
+  if (mt == nullptr) {
+    return Status(StatusCode::kNumerical,
+                  "CHOLMOD could not allocate the system (out of memory?)");
+  }
+  {
+    Index* p = static_cast<Index*>(mt->p);
+    Index* ri = static_cast<Index*>(mt->i);
+    double* x = static_cast<double*>(mt->x);
+    Index at = 0;
+    std::vector<std::pair<Index, double>> entry(static_cast<size_t>(width));
+    for (Index i = 0; i < m; ++i) {
+      p[i] = at;
+      const double sw = rows.weight.empty() ? 1.0 : std::sqrt(rows.weight[i]);
+      int count = 0;
+      for (int k = 0; k < width; ++k) {
+        const int32_t c = rows.column[i * width + k];
+        if (c < 0) continue;
+        const double v = rows.value[i * width + k] * scale[c] * sw;
+        bool merged = false;
+        for (int e = 0; e < count; ++e) {
+          if (entry[e].first == c) {
+            entry[e].second += v;
+            merged = true;
+          }
+        }
+        if (!merged) entry[count++] = {c, v};
+      }
+      std::sort(entry.begin(), entry.begin() + count);
+      for (int e = 0; e < count; ++e) {
+        ri[at] = entry[e].first;
+        x[at] = entry[e].second;
+        ++at;
+      }
+    }
+    for (Index b = 0; b < extra; ++b) {
+      p[m + b] = at;
+      for (Index c : block_columns[b]) {
+        ri[at] = c;
+        x[at] = 0.0;
+        ++at;
+      }
+    }
+    p[m + extra] = at;
+  }
+  // (mt->ncol may be narrowed below; it is freed at its allocated width.)
+  auto free_sparse =
+      [cc, width = static_cast<size_t>(m + extra)](cholmod_sparse* s) {
+        s->ncol = width;
+        cholmod_l_free_sparse(&s, cc);
+      };
+  std::unique_ptr<cholmod_sparse, decltype(free_sparse)> mt_owner(mt,
+                                                                  free_sparse);
+
+  using Clock = std::chrono::steady_clock;
+  auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  // Fill-reducing ordering: AMD for small problems, where it is cheap and
+  // good; nested dissection on the compressed column graph for large ones
+  // (on geometric networks its factor is far smaller, and one ordering
+  // instead of CHOLMOD trying several halves the analysis). The analysis
+  // sees only the pattern (a view of mt without values), so the copies
+  // CHOLMOD makes of it carry no values either.
+  Clock::time_point t0 = Clock::now();
+  std::string ordering_name;
+  auto analyse = [&](Index columns) -> cholmod_factor* {
+    cholmod_sparse pattern = *mt;
+    pattern.ncol = static_cast<size_t>(columns);
+    pattern.xtype = CHOLMOD_PATTERN;
+    pattern.x = nullptr;
+    if (n >= options.nested_dissection_min_columns) {
+      std::vector<Index> perm;
+      Index groups = 0;
+      if (CompressedNestedDissection(pattern, &perm, &groups)) {
+        cc->nmethods = 1;
+        cc->method[0].ordering = CHOLMOD_GIVEN;
+        ordering_name = "METIS on " + std::to_string(groups) + " column groups";
+        return cholmod_l_analyze_p(&pattern, perm.data(), nullptr, 0, cc);
+      }
+      cc->nmethods = 2;
+      cc->method[0].ordering = CHOLMOD_AMD;
+      cc->method[1].ordering = CHOLMOD_METIS;
+      return cholmod_l_analyze(&pattern, cc);
+    }
+    cc->nmethods = 1;
+    cc->method[0].ordering = CHOLMOD_AMD;
+    return cholmod_l_analyze(&pattern, cc);
+  };
+  // The covariance blocks enlarge the factor's pattern: analyse without them
+  // first, and add them only when the covariance will be computed.
+  cholmod_factor* factor = analyse(m);
+  bool with_covariance = options.covariance != nullptr;
+  if (factor != nullptr && with_covariance &&
+      cc->lnz > options.covariance->max_factor_nonzeros) {
+    solution.covariance.skipped_because = FactorTooLargeForCovariance(
+        cc->lnz, options.covariance->max_factor_nonzeros);
+    with_covariance = false;
+  } else if (factor != nullptr && with_covariance && extra > 0) {
+    cholmod_l_free_factor(&factor, cc);
+    factor = analyse(m + extra);
+  }
+  mt->ncol = static_cast<size_t>(with_covariance ? m + extra : m);
+  solution.analyse_seconds = seconds_since(t0);
+  if (factor == nullptr) {
+    return Status(StatusCode::kNumerical, "CHOLMOD analysis failed (status " +
+                                              std::to_string(cc->status) +
+                                              ", out of memory?)");
+  }
+  auto free_factor = [cc](cholmod_factor* f) { cholmod_l_free_factor(&f, cc); };
+  std::unique_ptr<cholmod_factor, decltype(free_factor)> factor_owner(
+      factor, free_factor);
+  t0 = Clock::now();
+  cholmod_l_factorize(mt, factor, cc);
+  solution.factor_seconds = seconds_since(t0);
+  solution.factor_nonzeros = cc->lnz;
+  if (cc->status == CHOLMOD_NOT_POSDEF) {
+    const Index* perm = static_cast<const Index*>(factor->Perm);
+    solution.dependent.push_back(
+        static_cast<int32_t>(perm[std::min<Index>(factor->minor, n - 1)]));
+    solution.backend = "CHOLMOD";
+    return solution;
+  }
+  if (cc->status < CHOLMOD_OK) {
+    return Status(StatusCode::kNumerical,
+                  "CHOLMOD factorisation failed (status " +
+                      std::to_string(cc->status) + ")");
+  }
+  const std::vector<double> pivot = RelativePivots(factor);
+  for (Index j = 0; j < n; ++j) {
+    if (!(pivot[j] > options.pivot_tolerance)) {
+      solution.dependent.push_back(static_cast<int32_t>(j));
+    }
+  }
+  solution.backend =
+      std::string("CHOLMOD ") +
+      (factor->is_super ? "supernodal" : "simplicial") +
+      (factor->is_ll ? " LLt" : " LDLt") + ", ordering " +
+      (ordering_name.empty() ? OrderingName(factor->ordering) : ordering_name);
+  if (!solution.dependent.empty()) return solution;
+
+  // Normal equations on the scaled system, then one refinement step.
+  t0 = Clock::now();
+  cholmod_dense* rhs = cholmod_l_zeros(n, 1, CHOLMOD_REAL, cc);
+  auto free_dense = [cc](cholmod_dense* d) { cholmod_l_free_dense(&d, cc); };
+  std::unique_ptr<cholmod_dense, decltype(free_dense)> rhs_owner(rhs,
+                                                                 free_dense);
+  std::vector<double> y(n, 0.0);
+  std::vector<double> residual(m);
+  const Index* p = static_cast<const Index*>(mt->p);
+  const Index* ri = static_cast<const Index*>(mt->i);
+  const double* mx = static_cast<const double*>(mt->x);
+  for (int pass = 0; pass < 2; ++pass) {
+    // residual = √w (b − A D y); rhs = M residual.
+    double* g = static_cast<double*>(rhs->x);
+    std::fill(g, g + n, 0.0);
+    for (Index i = 0; i < m; ++i) {
+      const double sw = rows.weight.empty() ? 1.0 : std::sqrt(rows.weight[i]);
+      double r = sw * rows.rhs[i];
+      for (Index e = p[i]; e < p[i + 1]; ++e) r -= mx[e] * y[ri[e]];
+      residual[i] = r;
+      for (Index e = p[i]; e < p[i + 1]; ++e) g[ri[e]] += mx[e] * r;
+    }
+    cholmod_dense* step = cholmod_l_solve(CHOLMOD_A, factor, rhs, cc);
+    if (step == nullptr) {
+      return Status(StatusCode::kNumerical, "CHOLMOD solve failed");
+    }
+    const double* dy = static_cast<const double*>(step->x);
+    for (Index j = 0; j < n; ++j) y[j] += dy[j];
+    cholmod_l_free_dense(&step, cc);
+  }
+  double rss = 0;
+  for (Index i = 0; i < m; ++i) {
+    const double sw = rows.weight.empty() ? 1.0 : std::sqrt(rows.weight[i]);
+    double r = sw * rows.rhs[i];
+    for (Index e = p[i]; e < p[i + 1]; ++e) r -= mx[e] * y[ri[e]];
+    rss += r * r;
+  }
+  solution.weighted_rss = rss;
+  solution.solve_seconds = seconds_since(t0);
+  for (Index j = 0; j < n; ++j) solution.x[j] = y[j] * scale[j];
+  if (with_covariance) {
+    t0 = Clock::now();
+    if (Status s = ComputeCovariance(*options.covariance, scale, factor, cc,
+                                     &solution.covariance);
+        !s.ok()) {
+      return s;
+    }
+    solution.covariance.seconds = seconds_since(t0);
+  }
+  return solution;
+}
+
+}  // namespace macrocal
