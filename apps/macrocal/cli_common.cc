@@ -23,6 +23,13 @@ int ExitCode(const Status& status) {
 int Fail(const std::string& command, const Status& status) {
   std::cerr << "macrocal " << command << ": error: " << status.message()
             << "\n";
+  // The library names remedies in its own terms; here are the flags.
+  if (status.code() == StatusCode::kUnidentifiable) {
+    std::cerr << "macrocal " << command
+              << ": hint: hold a parameter with --hold DEVICE:PARAMETER=VALUE "
+                 "(or --hold-file), or give a prior with --prior "
+                 "DEVICE:PARAMETER=MEAN,SIGMA (or --prior-file)\n";
+  }
   return ExitCode(status);
 }
 

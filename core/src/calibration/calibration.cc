@@ -73,7 +73,7 @@ Result<CalibrationResult> Calibrate(const Model& model,
       options.method != Method::kIterative) {
     result.notes.push_back("the reference device '" + options.reference +
                            "' is not used: the sum-to-zero gauge has none "
-                           "(use --gauge reference)");
+                           "(the reference gauge uses it)");
   }
   Result<UserConstraints> resolved =
       ResolveUserConstraints(model, observations, options, &result.values);

@@ -39,7 +39,7 @@ void StageSolver::StoreScaleGaugeUncertainty(const CovarianceResult& cofactor,
       notes_.push_back(
           "uncertainty: a component of " + std::to_string(devices.size()) +
           " devices is too large for the scale gauge's dense covariance; "
-          "standard errors there with --gauge reference");
+          "the reference gauge gives standard errors there");
       continue;
     }
     // Σ over the component's estimated unknowns (reference gauge, pinned

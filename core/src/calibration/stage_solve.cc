@@ -177,8 +177,8 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
             "or a two-coloured (bipartite) network, where devices of one "
             "group only ever pair with devices of the other (an even ring, "
             "two rows facing each other). Add observations of these devices "
-            "(a pair within one group), hold one of the parameters named "
-            "(--hold DEVICE:PARAMETER), or give it a prior (--prior).",
+            "(a pair within one group), hold one of the parameters named at "
+            "a known value, or give it a prior.",
         devices);
   }
   for (size_t j = 0; j < expand.size(); ++j) {

@@ -18,6 +18,7 @@ namespace macrocal::ranging {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using Slot = TofModel::Slot;
 
 using macrocal::testing::Rows;
@@ -65,7 +66,8 @@ TEST(TofObservability, BipartiteNullDirectionIsNamedInParameterTerms) {
   EXPECT_THAT(r.status().message(),
               HasSubstr("together leaves every prediction unchanged"));
   EXPECT_THAT(r.status().message(), HasSubstr("by -1"));
-  EXPECT_THAT(r.status().message(), HasSubstr("--hold"));
+  EXPECT_THAT(r.status().message(), HasSubstr("hold one of the parameters"));
+  EXPECT_THAT(r.status().message(), Not(HasSubstr("--")));
 }
 
 TEST(TofObservability, HoldingOneParameterResolvesTheBipartiteNetwork) {
