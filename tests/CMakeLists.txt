@@ -68,3 +68,6 @@ target_link_libraries(plugins_ranging_tests PRIVATE ${CERES_LIBRARY} ${GLOG_LIBR
 if(MACROCAL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+# The command line as a library: apps tests register test-only plugins.
+target_link_libraries(apps_tests PRIVATE macrocal::cli)
