@@ -2,26 +2,32 @@
 #include <string>
 
 #include "macrocal/calibration.h"
+#include "macrocal/name_table.h"
 
 namespace macrocal {
 
-const char* ToString(Method method) {
-  switch (method) {
-    case Method::kNone:
-      return "none";
-    case Method::kUniform:
-      return "uniform";
-    case Method::kIterative:
-      return "iterative";
-    case Method::kMean:
-      return "mean";
-    case Method::kJoint:
-      return "joint";
-    case Method::kReference:
-      return "reference";
-  }
-  return "unknown";
-}
+namespace {
+
+constexpr NameTable<Method, 6> kMethodNames{{{Method::kNone, "none"},
+                                             {Method::kUniform, "uniform"},
+                                             {Method::kIterative, "iterative"},
+                                             {Method::kMean, "mean"},
+                                             {Method::kJoint, "joint"},
+                                             {Method::kReference, "reference"}},
+                                            "method"};
+constexpr NameTable<GaugePolicy, 2> kGaugeNames{
+    {{GaugePolicy::kReference, "reference"},
+     {GaugePolicy::kSumToZero, "sum-to-zero"}},
+    "gauge"};
+constexpr NameTable<UncertaintyMode, 3> kUncertaintyNames{
+    {{UncertaintyMode::kAuto, "auto"},
+     {UncertaintyMode::kOn, "on"},
+     {UncertaintyMode::kOff, "off"}},
+    "uncertainty mode"};
+
+}  // namespace
+
+const char* ToString(Method method) { return kMethodNames.Name(method); }
 
 std::vector<Method> AllMethods() {
   return {Method::kNone, Method::kUniform, Method::kIterative, Method::kMean,
@@ -29,52 +35,21 @@ std::vector<Method> AllMethods() {
 }
 
 Result<Method> ParseMethod(std::string_view name) {
-  for (Method m : AllMethods()) {
-    if (name == ToString(m)) return m;
-  }
-  if (name == ToString(Method::kReference)) return Method::kReference;
-  return InvalidArgument(
-      "unknown method '" + std::string(name) +
-      "' (choose none, uniform, iterative, mean or joint; for event models "
-      "none, reference or joint)");
+  return kMethodNames.Parse(name);
 }
 
-const char* ToString(GaugePolicy policy) {
-  switch (policy) {
-    case GaugePolicy::kReference:
-      return "reference";
-    case GaugePolicy::kSumToZero:
-      return "sum-to-zero";
-  }
-  return "unknown";
-}
+const char* ToString(GaugePolicy policy) { return kGaugeNames.Name(policy); }
 
 Result<GaugePolicy> ParseGaugePolicy(std::string_view name) {
-  if (name == "reference") return GaugePolicy::kReference;
-  if (name == "sum-to-zero") return GaugePolicy::kSumToZero;
-  return InvalidArgument("unknown gauge '" + std::string(name) +
-                         "' (choose reference or sum-to-zero)");
+  return kGaugeNames.Parse(name);
 }
 
 const char* ToString(UncertaintyMode mode) {
-  switch (mode) {
-    case UncertaintyMode::kAuto:
-      return "auto";
-    case UncertaintyMode::kOn:
-      return "on";
-    case UncertaintyMode::kOff:
-      return "off";
-  }
-  return "?";
+  return kUncertaintyNames.Name(mode);
 }
 
 Result<UncertaintyMode> ParseUncertaintyMode(std::string_view name) {
-  for (UncertaintyMode m :
-       {UncertaintyMode::kAuto, UncertaintyMode::kOn, UncertaintyMode::kOff}) {
-    if (name == ToString(m)) return m;
-  }
-  return InvalidArgument("unknown uncertainty mode '" + std::string(name) +
-                         "' (auto, on, off)");
+  return kUncertaintyNames.Parse(name);
 }
 
 double ParameterUncertainty::Correlation(int32_t device, int a, int b) const {

@@ -1,25 +1,25 @@
 #include "macrocal/parameter_values.h"
 
+#include "macrocal/name_table.h"
+
 namespace macrocal {
 
+namespace {
+
+constexpr NameTable<ParameterStatus, 7> kStatusNames{
+    {{ParameterStatus::kDefault, "default"},
+     {ParameterStatus::kEstimated, "estimated"},
+     {ParameterStatus::kFixed, "fixed"},
+     {ParameterStatus::kGaugeFixed, "gauge"},
+     {ParameterStatus::kHeld, "held"},
+     {ParameterStatus::kUnidentified, "unidentified"},
+     {ParameterStatus::kAnchored, "anchored"}},
+    "parameter status"};
+
+}  // namespace
+
 const char* ToString(ParameterStatus status) {
-  switch (status) {
-    case ParameterStatus::kDefault:
-      return "default";
-    case ParameterStatus::kEstimated:
-      return "estimated";
-    case ParameterStatus::kFixed:
-      return "fixed";
-    case ParameterStatus::kGaugeFixed:
-      return "gauge";
-    case ParameterStatus::kHeld:
-      return "held";
-    case ParameterStatus::kUnidentified:
-      return "unidentified";
-    case ParameterStatus::kAnchored:
-      return "anchored";
-  }
-  return "unknown";
+  return kStatusNames.Name(status);
 }
 
 ParameterValues::ParameterValues(int32_t num_devices,

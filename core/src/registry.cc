@@ -5,6 +5,7 @@
 #include <set>
 
 #include "macrocal/csv_table.h"
+#include "macrocal/name_table.h"
 
 namespace macrocal {
 namespace {
@@ -36,25 +37,21 @@ const OptionSpec* FindSpec(const std::vector<OptionSpec>& specs,
   return nullptr;
 }
 
+constexpr NameTable<ObservationKind, 2> kKindNames{
+    {{ObservationKind::kPairs, "pairs"}, {ObservationKind::kEvents, "events"}},
+    "observation kind"};
+constexpr NameTable<OptionSpec::Type, 4> kTypeNames{
+    {{OptionSpec::Type::kBool, "true or false"},
+     {OptionSpec::Type::kNumber, "a number"},
+     {OptionSpec::Type::kInteger, "an integer"},
+     {OptionSpec::Type::kString, "text"}},
+    "option type"};
+
 }  // namespace
 
-const char* ToString(ObservationKind kind) {
-  return kind == ObservationKind::kPairs ? "pairs" : "events";
-}
+const char* ToString(ObservationKind kind) { return kKindNames.Name(kind); }
 
-const char* ToString(OptionSpec::Type type) {
-  switch (type) {
-    case OptionSpec::Type::kBool:
-      return "true or false";
-    case OptionSpec::Type::kNumber:
-      return "a number";
-    case OptionSpec::Type::kInteger:
-      return "an integer";
-    case OptionSpec::Type::kString:
-      return "text";
-  }
-  return "?";
-}
+const char* ToString(OptionSpec::Type type) { return kTypeNames.Name(type); }
 
 Status Registry::Add(ModelPlugin plugin) {
   if (plugin.name.empty()) return InvalidArgument("a model needs a name");

@@ -7,27 +7,26 @@
 #include <tuple>
 #include <unordered_map>
 
+#include "macrocal/name_table.h"
+
 namespace macrocal {
 
+namespace {
+
+constexpr NameTable<Aggregation, 3> kAggregationNames{
+    {{Aggregation::kNone, "none"},
+     {Aggregation::kMean, "mean"},
+     {Aggregation::kMedian, "median"}},
+    "aggregation"};
+
+}  // namespace
+
 const char* ToString(Aggregation aggregation) {
-  switch (aggregation) {
-    case Aggregation::kNone:
-      return "none";
-    case Aggregation::kMean:
-      return "mean";
-    case Aggregation::kMedian:
-      return "median";
-  }
-  return "?";
+  return kAggregationNames.Name(aggregation);
 }
 
 Result<Aggregation> ParseAggregation(std::string_view name) {
-  for (Aggregation a :
-       {Aggregation::kNone, Aggregation::kMean, Aggregation::kMedian}) {
-    if (name == ToString(a)) return a;
-  }
-  return InvalidArgument("unknown aggregation '" + std::string(name) +
-                         "' (none, mean, median)");
+  return kAggregationNames.Parse(name);
 }
 
 namespace {

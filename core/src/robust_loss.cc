@@ -4,29 +4,23 @@
 #include <cmath>
 #include <string>
 
+#include "macrocal/name_table.h"
+
 namespace macrocal {
 
-const char* ToString(Loss loss) {
-  switch (loss) {
-    case Loss::kSquared:
-      return "squared";
-    case Loss::kHuber:
-      return "huber";
-    case Loss::kCauchy:
-      return "cauchy";
-    case Loss::kTukey:
-      return "tukey";
-  }
-  return "unknown";
-}
+namespace {
 
-Result<Loss> ParseLoss(std::string_view name) {
-  for (Loss l : {Loss::kSquared, Loss::kHuber, Loss::kCauchy, Loss::kTukey}) {
-    if (name == ToString(l)) return l;
-  }
-  return InvalidArgument("unknown loss '" + std::string(name) +
-                         "' (choose squared, huber, cauchy or tukey)");
-}
+constexpr NameTable<Loss, 4> kLossNames{{{Loss::kSquared, "squared"},
+                                         {Loss::kHuber, "huber"},
+                                         {Loss::kCauchy, "cauchy"},
+                                         {Loss::kTukey, "tukey"}},
+                                        "loss"};
+
+}  // namespace
+
+const char* ToString(Loss loss) { return kLossNames.Name(loss); }
+
+Result<Loss> ParseLoss(std::string_view name) { return kLossNames.Parse(name); }
 
 double DefaultTuning(Loss loss) {
   switch (loss) {
