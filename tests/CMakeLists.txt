@@ -15,7 +15,14 @@ function(macrocal_add_test_exe name labels)
   target_compile_options(${name} PRIVATE ${MACROCAL_WARNINGS})
   # Shared test helpers: #include "testing/...".
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE macrocal::plugins GTest::gtest GTest::gtest_main GTest::gmock)
+  # Tests of core/ see only the core (and the test models in testing/): a
+  # core test that reached for a plugin would not link.
+  if(name MATCHES "^core_")
+    set(under_test macrocal::core)
+  else()
+    set(under_test macrocal::plugins)
+  endif()
+  target_link_libraries(${name} PRIVATE ${under_test} GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE
     MACROCAL_SHARED_DATA="${MACROCAL_SHARED_DATA}"
     MACROCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
