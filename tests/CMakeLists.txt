@@ -41,6 +41,7 @@ endfunction()
 
 macrocal_add_test_dir(core)
 macrocal_add_test_dir(plugins/ranging)
+macrocal_add_test_dir(plugins/temperature)
 # macrocal_add_test_dir(plugins/clock)  # being ported to the event core
 macrocal_add_test_dir(apps)
 

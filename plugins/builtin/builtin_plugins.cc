@@ -5,12 +5,14 @@
 
 #include "clock/clock_plugin.h"
 #include "ranging/ranging_plugin.h"
+#include "temperature/temperature_plugin.h"
 
 namespace macrocal {
 
 Status RegisterBuiltinPlugins(Registry& registry) {
   for (Status (*add)(Registry&) :
-       {&ranging::RegisterRangingPlugin, &clock::RegisterClockPlugin}) {
+       {&ranging::RegisterRangingPlugin, &clock::RegisterClockPlugin,
+        &temperature::RegisterTemperaturePlugin}) {
     if (Status s = add(registry); !s.ok()) return s;
   }
   return Status::Ok();
