@@ -41,6 +41,20 @@ Result<std::unique_ptr<EventModel>> TemperatureModel::Create(
     } else if (key == "order_column" && value.is_string()) {
       options.order_column = value.get<std::string>();
       if (options.order_column == "none") options.order_column.clear();
+    } else if (key == "constant_stimulus" && value.is_null()) {
+      options.constant_stimulus.reset();
+    } else if (key == "constant_stimulus" && value.is_object()) {
+      std::map<std::string, double> flat;
+      for (const auto& [id, y] : value.items()) {
+        if (!y.is_number() || !std::isfinite(y.get<double>())) {
+          return InvalidArgument(
+              "temperature model: constant_stimulus of '" + id +
+              "' must be a finite number (the sensor's mean reading), got " +
+              y.dump());
+        }
+        flat[id] = y.get<double>();
+      }
+      options.constant_stimulus = std::move(flat);
     } else if (key == "centre" && value.is_null()) {
       options.centre.reset();
     } else if (key == "centre" && value.is_number()) {
@@ -55,7 +69,8 @@ Result<std::unique_ptr<EventModel>> TemperatureModel::Create(
     } else {
       return InvalidArgument(
           "temperature model: unknown or mistyped option '" + key +
-          "' (options: unit, gain, value_column, order_column, centre)");
+          "' (options: unit, gain, value_column, order_column, centre, "
+          "constant_stimulus)");
     }
   }
   return std::unique_ptr<EventModel>(new TemperatureModel(std::move(options)));
@@ -92,12 +107,18 @@ ParameterConstraints TemperatureModel::constraints() const {
 nlohmann::json TemperatureModel::options() const {
   nlohmann::json centre = nullptr;
   if (options_.centre) centre = *options_.centre;
+  nlohmann::json flat = nullptr;
+  if (options_.constant_stimulus) {
+    flat = nlohmann::json::object();
+    for (const auto& [id, y] : *options_.constant_stimulus) flat[id] = y;
+  }
   return {{"unit", options_.unit},
           {"gain", options_.gain},
           {"value_column", options_.value_column},
           {"order_column",
            options_.order_column.empty() ? "none" : options_.order_column},
-          {"centre", centre}};
+          {"centre", centre},
+          {"constant_stimulus", flat}};
 }
 
 Result<nlohmann::json> TemperatureModel::OptionsFromData(
@@ -120,6 +141,110 @@ Result<nlohmann::json> TemperatureModel::OptionsFromData(
           "--centre");
     }
   }
+  if (!o.constant_stimulus) {
+    o.constant_stimulus = std::map<std::string, double>();
+    if (o.gain) {
+      // Per sensor, over its events with another reading: its reading y
+      // against the mean m of the others'. The slope's t statistic below 3
+      // (or no variation at all): no variation a gain could be fitted to.
+      const int32_t num_devices = obs.devices.size();
+      std::vector<double> n(num_devices, 0), sy(num_devices, 0),
+          sm(num_devices, 0), syy(num_devices, 0), smm(num_devices, 0),
+          sym(num_devices, 0), y_sum(num_devices, 0), y_n(num_devices, 0);
+      for (int64_t i = 0; i < obs.size(); ++i) {
+        y_sum[obs.device[i]] += obs.value[i].ToDouble();
+        y_n[obs.device[i]] += 1;
+      }
+      for (const std::vector<int64_t>& event : obs.ByEvent()) {
+        if (event.size() < 2) continue;
+        double total = 0;
+        for (int64_t i : event) total += obs.value[i].ToDouble();
+        for (int64_t i : event) {
+          const double y = obs.value[i].ToDouble();
+          const double m = (total - y) / static_cast<double>(event.size() - 1);
+          const int32_t d = obs.device[i];
+          n[d] += 1;
+          sy[d] += y;
+          sm[d] += m;
+          syy[d] += y * y;
+          smm[d] += m * m;
+          sym[d] += y * m;
+        }
+      }
+      // Per component (sensors linked by shared events): does the
+      // stimulus vary at all? One-way F of the sensor-centred readings
+      // between events against within events: about 1 for a constant
+      // stimulus, 1 + k·var(x)/σ² otherwise.
+      std::vector<int32_t> root(num_devices);
+      for (int32_t d = 0; d < num_devices; ++d) root[d] = d;
+      const auto find = [&](int32_t d) {
+        while (root[d] != d) d = root[d] = root[root[d]];
+        return d;
+      };
+      const std::vector<std::vector<int64_t>> events = obs.ByEvent();
+      for (const std::vector<int64_t>& event : events) {
+        for (size_t k = 1; k < event.size(); ++k) {
+          root[find(obs.device[event[k]])] = find(obs.device[event[0]]);
+        }
+      }
+      std::vector<double> between(num_devices, 0), within(num_devices, 0),
+          between_dof(num_devices, 0), within_dof(num_devices, 0);
+      for (const std::vector<int64_t>& event : events) {
+        if (event.size() < 2) continue;
+        double sum = 0;
+        for (int64_t i : event) {
+          sum += obs.value[i].ToDouble() -
+                 y_sum[obs.device[i]] / y_n[obs.device[i]];
+        }
+        const double k = static_cast<double>(event.size());
+        const double mean = sum / k;
+        const int32_t r = find(obs.device[event[0]]);
+        between[r] += k * mean * mean;
+        between_dof[r] += 1;
+        for (int64_t i : event) {
+          const double z = obs.value[i].ToDouble() -
+                           y_sum[obs.device[i]] / y_n[obs.device[i]] - mean;
+          within[r] += z * z;
+        }
+        within_dof[r] += k - 1;
+      }
+      std::vector<int> members(num_devices, 0);
+      for (int32_t d = 0; d < num_devices; ++d) ++members[find(d)];
+      std::vector<uint8_t> flat_component(num_devices, 0);
+      for (int32_t r = 0; r < num_devices; ++r) {
+        const double bd = between_dof[r] - 1;
+        const double wd = within_dof[r] - (members[r] - 1);
+        if (bd < 1 || wd < 1) continue;
+        const double f = (between[r] / bd) / (within[r] / wd);
+        flat_component[r] = !(f >= 2);
+      }
+      for (int32_t d = 0; d < num_devices; ++d) {
+        if (n[d] < 3) continue;
+        if (flat_component[find(d)]) {
+          (*o.constant_stimulus)[obs.devices.name(d)] = y_sum[d] / y_n[d];
+          continue;
+        }
+        const double vy = syy[d] - sy[d] * sy[d] / n[d];
+        const double vm = smm[d] - sm[d] * sm[d] / n[d];
+        const double cym = sym[d] - sy[d] * sm[d] / n[d];
+        // Relative to the readings' size: sums of squares that cancel to
+        // rounding are no variation.
+        const double scale = syy[d] / n[d] + smm[d] / n[d];
+        const bool flat_y = !(vy > 1e-20 * n[d] * scale);
+        const bool flat_m = !(vm > 1e-20 * n[d] * scale);
+        bool flat = flat_y || flat_m;
+        if (!flat) {
+          const double r2 = std::min(1.0, cym * cym / (vy * vm));
+          const double t2 = r2 >= 1.0 ? std::numeric_limits<double>::infinity()
+                                      : r2 * (n[d] - 2) / (1 - r2);
+          flat = t2 < 9;
+        }
+        if (flat) {
+          (*o.constant_stimulus)[obs.devices.name(d)] = y_sum[d] / y_n[d];
+        }
+      }
+    }
+  }
   return TemperatureModel(std::move(o)).options();
 }
 
@@ -132,9 +257,25 @@ Status TemperatureModel::LinearizeReadings(const EventObservations& obs,
   rows->slots = {kOffset, kGain};
   rows->coefficients.resize(static_cast<size_t>(n) * 2);
   rows->offset.assign(n, c);
+  // Sensors whose stimulus did not vary: their mean reading, else NaN.
+  std::vector<double> flat(obs.devices.size(),
+                           std::numeric_limits<double>::quiet_NaN());
+  if (options_.gain && options_.constant_stimulus) {
+    for (const auto& [id, y] : *options_.constant_stimulus) {
+      const int32_t d = obs.devices.Find(id);
+      if (d >= 0) flat[d] = y;
+    }
+  }
   for (int64_t i = 0; i < n; ++i) {
     rows->coefficients[2 * i] = 1.0;
-    rows->coefficients[2 * i + 1] = obs.value[i].Minus(exact_centre);
+    const double y_bar = flat[obs.device[i]];
+    if (std::isnan(y_bar)) {
+      rows->coefficients[2 * i + 1] = obs.value[i].Minus(exact_centre);
+    } else {
+      // centre + offset + gain·(ȳ − centre) + (value − ȳ).
+      rows->coefficients[2 * i + 1] = y_bar - c;
+      rows->offset[i] = c + (obs.value[i].ToDouble() - y_bar);
+    }
   }
   return Status::Ok();
 }
@@ -272,7 +413,9 @@ std::vector<std::string> TemperatureModel::PlausibilityNotes(
       continue;
     }
     const double spread = n[d] > 1 ? std::sqrt(m2[d] / (n[d] - 1)) : 0.0;
-    if (spread > 2 * noise) {
+    const bool listed = options_.constant_stimulus &&
+                        options_.constant_stimulus->count(obs.devices.name(d));
+    if (spread > 2 * noise && !listed) {
       if (s != ParameterStatus::kEstimated) continue;
       // Least squares on calibrated values with the scale pinned at one
       // sensor: the other gains lower χ² by shrinking, by about
@@ -294,7 +437,7 @@ std::vector<std::string> TemperatureModel::PlausibilityNotes(
                     "(spread " +
                     FormatSignificant(spread, 3) + " " + options_.unit +
                     " over " + std::to_string(static_cast<int64_t>(n[d])) +
-                    " events, no more than twice the reading noise " +
+                    " events against a reading noise of " +
                     FormatSignificant(noise, 3) + " " + options_.unit +
                     (s == ParameterStatus::kHeld
                          ? "): it is held at 1"

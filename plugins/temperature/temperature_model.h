@@ -30,16 +30,23 @@
 // fixed at 1), only `offset + c` remains.
 //
 // Identifiability: a gain is seen only through the variation of the
-// stimulus; a sensor whose events all saw one temperature has its gain held
-// by the core (exactly constant readings) or, when noise makes the readings
-// differ, a plausibility note says that the gain is not identified.
+// stimulus. A sensor whose readings are not significantly correlated with
+// those of the sensors it shares events with (|t| < 3 for the slope of its
+// readings against theirs, or readings that do not vary at all) saw no
+// variation its gain could be fitted to: the data-derived option
+// `constant_stimulus` lists it with its mean reading ȳ, and its reading
+// enters as centre + offset + gain·(ȳ − centre) + (value − ȳ): the gain's
+// coefficient is constant, the core cannot separate it from the offset and
+// holds it at 1 (status held: no number is made up), and the note says why.
 //
 // Options: unit (any label, "°C"), gain (bool), value_column ("value"),
 // order_column ("time"; "none": no order column; absent in a file: none),
-// centre (number; filled from the data).
+// centre (number; filled from the data), constant_stimulus ({sensor: mean
+// reading}; filled from the data).
 #ifndef MACROCAL_PLUGINS_TEMPERATURE_TEMPERATURE_MODEL_H_
 #define MACROCAL_PLUGINS_TEMPERATURE_TEMPERATURE_MODEL_H_
 
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -55,6 +62,9 @@ struct TemperatureOptions {
   std::string value_column = "value";
   std::string order_column = "time";  // "": none
   std::optional<double> centre;       // nullopt: from the data
+  // Sensors whose stimulus did not vary, with their mean reading; nullopt:
+  // from the data.
+  std::optional<std::map<std::string, double>> constant_stimulus;
 };
 
 class TemperatureModel : public EventModel {
@@ -75,7 +85,8 @@ class TemperatureModel : public EventModel {
   std::vector<GaugeDirection> declared_gauge() const override;
   ParameterConstraints constraints() const override;
   nlohmann::json options() const override;
-  // The centre, when not given: the median reading rounded to an integer.
+  // The centre, when not given: the median reading rounded to an integer;
+  // the sensors whose stimulus did not vary, when not given (above).
   Result<nlohmann::json> OptionsFromData(
       const EventObservations& observations) const override;
   double reading_coefficient() const override { return 0.0; }
@@ -86,9 +97,10 @@ class TemperatureModel : public EventModel {
   void NormalizeGauge(const DeviceRegistry& registry,
                       const std::vector<int32_t>& devices,
                       ParameterValues* values) const override;
-  // A gain ≤ 0; a gain the stimulus did not identify (the estimated
-  // stimulus of the sensor's events varies no more than twice the reading
-  // noise the fit leaves).
+  // A gain ≤ 0; a gain the stimulus did not identify (a sensor of
+  // constant_stimulus, or one whose events' estimated stimulus varies no
+  // more than twice the reading noise the fit leaves); gains of a component
+  // whose shrinkage by the scale pin, (N/2)·noise²/var, exceeds 1 %.
   std::vector<std::string> PlausibilityNotes(
       const EventObservations& observations,
       const ParameterValues& values) const override;

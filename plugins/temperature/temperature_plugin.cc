@@ -41,7 +41,14 @@ std::vector<OptionSpec> ModelOptions() {
        "reading at which offsets are given (calibrated values do not depend "
        "on it); default the median reading, rounded",
        {},
-       false}};
+       false},
+      {"constant_stimulus",
+       Type::kString,
+       nullptr,
+       "per sensor whose stimulus did not vary its mean reading: its gain "
+       "is held at 1 (filled from the data)",
+       {},
+       true}};
 }
 
 std::vector<OptionSpec> SimulatorOptions() {

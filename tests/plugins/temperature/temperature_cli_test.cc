@@ -162,6 +162,18 @@ TEST_F(TemperatureCli, ReferenceGaugeOffsetsOnlyAndGroups) {
   EXPECT_EQ(Read(Path("array.csv")), Read(csv));
 }
 
+TEST_F(TemperatureCli, TheBundledExampleIsTheSimulatorsOutput) {
+  // examples/temperature/README.md gives this command.
+  const RunResult s = Run(
+      "simulate temperature --seed 1 --sensors 8 --groups 2 --events 96 -o " +
+      Path("a.csv") + " --truth-params " + Path("a.json"));
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  const std::string dir =
+      std::string(MACROCAL_SOURCE_DIR) + "/examples/temperature/";
+  EXPECT_EQ(Read(Path("a.csv")), Read(dir + "array-seed1.csv"));
+  EXPECT_EQ(Read(Path("a.json")), Read(dir + "array-seed1-truth.json"));
+}
+
 TEST_F(TemperatureCli, UniformIsNotAMethodOfEventModels) {
   const std::string csv = Simulated();
   const RunResult r = Run("fit --model temperature --method uniform " + csv);

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <memory>
 #include <numeric>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -80,6 +81,17 @@ TemperatureSimulationOptions Small(uint64_t seed) {
   o.noise = 0.05;
   o.seed = seed;
   return o;
+}
+
+// Calibrated readings of `fit` as doubles.
+std::vector<double> Calibrated(const EventModel& model,
+                               const EventObservations& obs,
+                               const ParameterValues& values) {
+  std::vector<double> out;
+  for (const auto& x : CalibrateReadings(model, obs, values)) {
+    out.push_back(x ? x->ToDouble() : NAN);
+  }
+  return out;
 }
 
 TEST(TemperatureFit, JointRecoversOffsetsAndGainsWithinTheNoiseLevel) {
@@ -294,17 +306,6 @@ TEST(TemperatureFit, JointEqualsTheDenseSolveWithTheStimuliAsUnknowns) {
   }
 }
 
-// Calibrated readings of `fit` as doubles.
-std::vector<double> Calibrated(const EventModel& model,
-                               const EventObservations& obs,
-                               const ParameterValues& values) {
-  std::vector<double> out;
-  for (const auto& x : CalibrateReadings(model, obs, values)) {
-    out.push_back(x ? x->ToDouble() : NAN);
-  }
-  return out;
-}
-
 TEST(TemperatureFit, GaugesAreTheMeanOrTheReferenceAndCalibrateAlike) {
   const TemperatureSimulation sim = Simulate(Small(7));
   const auto model = MakeModel(sim.readings);
@@ -424,26 +425,78 @@ TEST(TemperatureFit, AConstantStimulusLeavesTheGainsUnidentified) {
       EXPECT_THAT(notes, HasSubstr("gain[" + id +
                                    "] is not identified: the stimulus it "
                                    "saw did not vary"));
-      if (noise == 0) {
-        // Exactly constant readings: the core cannot separate a gain from
-        // its offset and holds it at 1, no number is made up.
-        EXPECT_EQ(r.values.status(i, kGain), ParameterStatus::kHeld) << id;
-        EXPECT_EQ(r.values.value(i, kGain), 1.0) << id;
-      }
+      // Exactly constant readings: the core cannot separate a gain from
+      // its offset. Noisy ones: the model finds that the stimulus did not
+      // vary (constant_stimulus, from the data) and gives the gain a
+      // constant coefficient, so again the core holds it at 1: no number
+      // is fitted to noise.
+      EXPECT_EQ(r.values.status(i, kGain), ParameterStatus::kHeld) << id;
+      EXPECT_EQ(r.values.value(i, kGain), 1.0) << id;
+      EXPECT_EQ(r.values.status(i, kOffset), ParameterStatus::kEstimated);
+      EXPECT_TRUE(model->options()["constant_stimulus"].contains(id)) << id;
+    }
+    // The calibrated values are the readings plus the offsets (gains
+    // 1), which make the sensors agree on average.
+    const std::vector<double> calibrated =
+        Calibrated(*model, sim.readings, r.values);
+    for (int64_t k = 0; k < sim.readings.size(); ++k) {
+      EXPECT_NEAR(calibrated[k],
+                  sim.readings.value[k].ToDouble() +
+                      r.values.value(sim.readings.device[k], kOffset),
+                  1e-9);
     }
     if (noise == 0) {
       // The offsets are still found: the calibrated readings of every
       // event agree (each sensor read one value, y_i; gains held at 1).
       for (int64_t k = 0; k < sim.readings.size(); ++k) {
-        const int i = sim.readings.device[k];
-        const double calibrated =
-            r.values.value(i, kOffset) + sim.readings.value[k].ToDouble();
-        const double first =
-            r.values.value(0, kOffset) + sim.readings.value[0].ToDouble();
-        EXPECT_NEAR(calibrated, first, 1e-9);
+        EXPECT_NEAR(calibrated[k], calibrated[0], 1e-9) << "reading " << k;
       }
     }
   }
+}
+
+TEST(TemperatureFit, ASensorThatSawOnlyAFlatStretchIsListed) {
+  // s5 only read the first 10 instants, during which the stimulus is held
+  // at one temperature; the others read the whole varying day.
+  TemperatureSimulation sim = Simulate(Small(12));
+  const double flat = 22.5;
+  EventObservations& r = sim.readings;
+  EventObservations kept = r;
+  kept.event.clear();
+  kept.device.clear();
+  kept.value.clear();
+  kept.truth.clear();
+  kept.order.clear();
+  kept.input_row.clear();
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  for (int64_t k = 0; k < r.size(); ++k) {
+    const int e = r.event[k], d = r.device[k];
+    if (d == 5 && e >= 10) continue;
+    double y = r.value[k].ToDouble();
+    if (e < 10) y = (flat - sim.offset[d]) / sim.gain[d] + noise(rng);
+    kept.event.push_back(e);
+    kept.device.push_back(d);
+    kept.value.push_back(ExactNumber::FromDouble(y));
+    kept.input_row.push_back(static_cast<int64_t>(kept.input_row.size()));
+  }
+  const auto model = MakeModel(kept);
+  const nlohmann::json listed = model->options()["constant_stimulus"];
+  EXPECT_EQ(listed.size(), 1u) << listed.dump();
+  EXPECT_TRUE(listed.contains("s5")) << listed.dump();
+  const EventFitResult fit = FitOrDie(*model, kept, {});
+  EXPECT_EQ(fit.calibration.values.status(5, kGain), ParameterStatus::kHeld);
+  EXPECT_EQ(fit.calibration.values.status(0, kGain),
+            ParameterStatus::kEstimated);
+  std::string notes;
+  for (const std::string& note : fit.calibration.notes) notes += note + "\n";
+  EXPECT_THAT(notes, HasSubstr("gain[s5] is not identified: the stimulus it "
+                               "saw did not vary"));
+  EXPECT_THAT(notes, ::testing::Not(HasSubstr("gain[s0] is not")));
+  // A varying stimulus lists no sensor.
+  const TemperatureSimulation varying = Simulate(Small(12));
+  EXPECT_TRUE(
+      MakeModel(varying.readings)->options()["constant_stimulus"].empty());
 }
 
 TEST(TemperatureFit, NegativeGainGetsANote) {
