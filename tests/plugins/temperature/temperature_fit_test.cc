@@ -499,6 +499,35 @@ TEST(TemperatureFit, ASensorThatSawOnlyAFlatStretchIsListed) {
       MakeModel(varying.readings)->options()["constant_stimulus"].empty());
 }
 
+// Known core bug, left disabled until core/src/events/chained_reference.cc
+// is fixed (core is not this plugin's to change): the chained reference
+// stage holds an inseparable parameter at its default after it has
+// accumulated the right-hand side, so the held value's contribution
+// (coefficient × default) is never removed from the target and the other
+// parameters absorb it. Invisible for clocks (a held skew's default is 0);
+// for sensors the held gain's default is 1, and every offset comes out as
+// the reference's reading minus the centre instead of the difference of
+// the readings (0.7114 instead of 0.3779 °C here).
+TEST(TemperatureFit,
+     DISABLED_ReferenceMethodWithHeldGainsKeepsTheirContribution) {
+  TemperatureSimulationOptions o = Small(2);
+  o.amplitude = 0;
+  o.drift = 0;
+  o.noise = 0;
+  o.sensors = 4;
+  o.events = 40;
+  const TemperatureSimulation sim = Simulate(o);
+  const auto model = MakeModel(sim.readings);
+  CalibrationOptions options = ReferenceGauge("s0");
+  options.method = Method::kReference;
+  const EventFitResult chained = FitOrDie(*model, sim.readings, options);
+  const std::vector<double> calibrated =
+      Calibrated(*model, sim.readings, chained.calibration.values);
+  for (int64_t k = 0; k < sim.readings.size(); ++k) {
+    EXPECT_NEAR(calibrated[k], calibrated[0], 1e-9) << "reading " << k;
+  }
+}
+
 TEST(TemperatureFit, NegativeGainGetsANote) {
   TemperatureSimulation sim = Simulate(Small(6));
   // Sensor s3 reads the stimulus upside down.
