@@ -49,6 +49,7 @@ endfunction()
 macrocal_add_test_dir(core)
 macrocal_add_test_dir(plugins/ranging)
 macrocal_add_test_dir(plugins/clock)
+macrocal_add_test_dir(plugins/temperature)
 macrocal_add_test_dir(apps)
 
 # The regression corpus (regression/README.md): one test per case file,
