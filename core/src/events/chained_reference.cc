@@ -344,8 +344,16 @@ Result<CalibrationResult> FitChainedReference(
         if (r > 0) {
           Eigen::MatrixXd reduced(r, r);
           Eigen::VectorXd b(r);
+          // Held slots stay at their values: N_kk x_k = rhs_k − N_kh v_h.
+          std::vector<uint8_t> kept(m, 0);
+          for (int a : keep) kept[a] = 1;
           for (int a = 0; a < r; ++a) {
             b(a) = rhs(keep[a]);
+            for (int h = 0; h < m; ++h) {
+              if (!kept[h]) {
+                b(a) -= normal(keep[a], h) * values.value(q, rows.slots[free[h]]);
+              }
+            }
             for (int e = 0; e < r; ++e)
               reduced(a, e) = normal(keep[a], keep[e]);
           }

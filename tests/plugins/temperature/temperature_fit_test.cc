@@ -499,17 +499,13 @@ TEST(TemperatureFit, ASensorThatSawOnlyAFlatStretchIsListed) {
       MakeModel(varying.readings)->options()["constant_stimulus"].empty());
 }
 
-// Known core bug, left disabled until core/src/events/chained_reference.cc
-// is fixed (core is not this plugin's to change): the chained reference
-// stage holds an inseparable parameter at its default after it has
-// accumulated the right-hand side, so the held value's contribution
-// (coefficient × default) is never removed from the target and the other
-// parameters absorb it. Invisible for clocks (a held skew's default is 0);
-// for sensors the held gain's default is 1, and every offset comes out as
-// the reference's reading minus the centre instead of the difference of
-// the readings (0.7114 instead of 0.3779 °C here).
+// The chained reference stage holds an inseparable parameter after it has
+// accumulated its normal equations: the held value's contribution
+// (coefficient × held value) must leave the right-hand side, or the other
+// parameters absorb it (for sensors a held gain of 1 made every offset the
+// reference's reading minus the centre: 0.7114 instead of 0.3779 °C here).
 TEST(TemperatureFit,
-     DISABLED_ReferenceMethodWithHeldGainsKeepsTheirContribution) {
+     ReferenceMethodWithHeldGainsKeepsTheirContribution) {
   TemperatureSimulationOptions o = Small(2);
   o.amplitude = 0;
   o.drift = 0;
