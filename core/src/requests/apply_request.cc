@@ -128,9 +128,15 @@ Result<ApplyOutcome> Apply(const Registry& registry,
   } else {
     const std::vector<std::optional<ExactNumber>> calibrated =
         CalibrateReadings(*model->event, data->events, values);
+    // A reading that passes through exactly (a clock's time plus its
+    // correction) keeps every digit; one computed in double precision
+    // (offset + gain · value) is written as the shortest text of that double.
+    const bool exact = model->event->reading_coefficient() == 1;
     for (int64_t i = 0; i < data->size(); ++i) {
       if (calibrated[i]) {
-        text[data->input_row(i)] = FormatExactNumber(*calibrated[i]);
+        text[data->input_row(i)] =
+            exact ? FormatExactNumber(*calibrated[i])
+                  : FormatShortest(calibrated[i]->ToDouble());
       }
     }
     why =
