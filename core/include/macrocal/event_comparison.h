@@ -13,8 +13,9 @@
 // devices the training events cannot calibrate have no value (coverage).
 // With a truth column, also the error of every calibrated reading against
 // the event's truth after one map of the calibrated scale onto the true one
-// (offset, and scale when the model declares a scale gauge), fitted over the
-// readings evaluated: the gauge is a convention the truth does not share.
+// per connected component (offset, and scale when the model declares a scale
+// gauge), fitted over the component's readings evaluated: each component's
+// gauge is a convention the truth does not share.
 #ifndef MACROCAL_EVENT_COMPARISON_H_
 #define MACROCAL_EVENT_COMPARISON_H_
 

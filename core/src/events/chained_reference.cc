@@ -351,7 +351,8 @@ Result<CalibrationResult> FitChainedReference(
             b(a) = rhs(keep[a]);
             for (int h = 0; h < m; ++h) {
               if (!kept[h]) {
-                b(a) -= normal(keep[a], h) * values.value(q, rows.slots[free[h]]);
+                b(a) -=
+                    normal(keep[a], h) * values.value(q, rows.slots[free[h]]);
               }
             }
             for (int e = 0; e < r; ++e)

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <random>
 
@@ -30,42 +31,68 @@ void PairErrors(const EventObservations& obs, const std::vector<double>& within,
   }
 }
 
+// The connected component of every device: devices are joined by the
+// events they share (each component has its own gauge, so its own map onto
+// the truth).
+std::vector<int32_t> DeviceComponents(const EventObservations& obs) {
+  std::vector<int32_t> parent(obs.devices.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  const auto find = [&](int32_t d) {
+    while (parent[d] != d) d = parent[d] = parent[parent[d]];
+    return d;
+  };
+  std::vector<int32_t> first(obs.num_events(), -1);
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    int32_t& f = first[obs.event[i]];
+    if (f < 0) {
+      f = obs.device[i];
+    } else {
+      parent[find(obs.device[i])] = find(f);
+    }
+  }
+  for (int32_t d = 0; d < obs.devices.size(); ++d) parent[d] = find(d);
+  return parent;
+}
+
 // Errors against truth after fitting the gauge map (offset, and scale when
-// the model has a scale gauge) over the usable readings of `in_set`.
+// the model has a scale gauge) over the usable readings of `in_set`, one
+// map per connected component.
 void TruthErrors(const EventModel& model, const EventObservations& obs,
                  const std::vector<double>& minus_truth,
                  const std::vector<uint8_t>& in_set,
                  std::vector<double>* errors) {
   bool scale = false;
   for (const GaugeDirection& g : model.declared_gauge()) scale |= g.scale;
-  std::vector<int64_t> used;
-  int64_t reference = -1;
+  const std::vector<int32_t> component = DeviceComponents(obs);
+  std::map<int32_t, std::vector<int64_t>> used;
   for (int64_t i = 0; i < obs.size(); ++i) {
     if (!in_set[obs.event[i]]) continue;
     if (std::isnan(minus_truth[i])) {
       errors->push_back(kNan);
       continue;
     }
-    if (reference < 0) reference = i;
-    used.push_back(i);
+    used[component[obs.device[i]]].push_back(i);
   }
-  if (used.empty()) return;
-  // e_i = d_i + α + γ x_i with d_i = calibrated − truth and x_i the
-  // calibrated value relative to the first truth (exact differences).
-  const int p = scale ? 2 : 1;
-  Eigen::MatrixXd a(used.size(), p);
-  Eigen::VectorXd d(used.size());
-  for (size_t r = 0; r < used.size(); ++r) {
-    const int64_t i = used[r];
-    d(r) = minus_truth[i];
-    a(r, 0) = 1;
-    if (scale) {
-      a(r, 1) = minus_truth[i] + obs.truth[i].Minus(obs.truth[reference]);
+  for (const auto& [c, readings] : used) {
+    // e_i = d_i + α + γ x_i with d_i = calibrated − truth and x_i the
+    // calibrated value relative to the component's first truth (exact
+    // differences).
+    const int64_t reference = readings.front();
+    const int p = scale ? 2 : 1;
+    Eigen::MatrixXd a(readings.size(), p);
+    Eigen::VectorXd d(readings.size());
+    for (size_t r = 0; r < readings.size(); ++r) {
+      const int64_t i = readings[r];
+      d(r) = minus_truth[i];
+      a(r, 0) = 1;
+      if (scale) {
+        a(r, 1) = minus_truth[i] + obs.truth[i].Minus(obs.truth[reference]);
+      }
     }
+    const Eigen::VectorXd x = a.colPivHouseholderQr().solve(-d);
+    const Eigen::VectorXd e = d + a * x;
+    for (size_t r = 0; r < readings.size(); ++r) errors->push_back(e(r));
   }
-  const Eigen::VectorXd x = a.colPivHouseholderQr().solve(-d);
-  const Eigen::VectorXd e = d + a * x;
-  for (size_t r = 0; r < used.size(); ++r) errors->push_back(e(r));
 }
 
 struct Evaluation {

@@ -267,7 +267,7 @@ std::string CompareText(const CompareOutcome& c) {
   const bool truth = !c.methods.empty() && c.methods.front().has_truth;
   if (truth) {
     out << "\nagainst the truth, after one map of the calibrated scale onto "
-           "the true one (the gauge):\n";
+           "the true one per connected component (the gauge):\n";
     AbsoluteTable(c, /*truth=*/true, out);
   }
   out << "\nerrors in " << c.unit << ".\n";

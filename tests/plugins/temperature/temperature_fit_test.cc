@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "macrocal/event_comparison.h"
 #include "macrocal/event_fit.h"
 #include "temperature/temperature_model.h"
 #include "temperature/temperature_simulator.h"
@@ -504,8 +505,7 @@ TEST(TemperatureFit, ASensorThatSawOnlyAFlatStretchIsListed) {
 // (coefficient × held value) must leave the right-hand side, or the other
 // parameters absorb it (for sensors a held gain of 1 made every offset the
 // reference's reading minus the centre: 0.7114 instead of 0.3779 °C here).
-TEST(TemperatureFit,
-     ReferenceMethodWithHeldGainsKeepsTheirContribution) {
+TEST(TemperatureFit, ReferenceMethodWithHeldGainsKeepsTheirContribution) {
   TemperatureSimulationOptions o = Small(2);
   o.amplitude = 0;
   o.drift = 0;
@@ -568,6 +568,24 @@ TEST(TemperatureModelOptions, BadOptionsAreRefused) {
   EXPECT_EQ((*m)->unit(), "K");
   EXPECT_TRUE((*m)->columns().order.empty());
   EXPECT_EQ((*m)->options()["order_column"], "none");
+}
+
+TEST(TemperatureCompare, TruthErrorMapsEverySiteOntoTheTruthByItself) {
+  // Two sites, each with its own gauge: one map for both would mix in the
+  // sites' different true means; one per component leaves the noise.
+  TemperatureSimulationOptions o = Small(3);
+  o.sensors = 8;
+  o.groups = 2;
+  const TemperatureSimulation sim = Simulate(o);
+  const auto model = MakeModel(sim.readings);
+  Result<std::vector<EventMethodComparison>> c =
+      CompareEventMethods(*model, sim.readings, {});
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  const EventMethodComparison& joint = c->back();
+  ASSERT_EQ(joint.method, Method::kJoint);
+  EXPECT_LT(joint.truth_train.rmse, 2 * o.noise);
+  EXPECT_GT(joint.truth_train.rmse, 0.5 * o.noise);
+  EXPECT_LT(joint.truth_heldout.rmse, 2 * o.noise);
 }
 
 }  // namespace
