@@ -53,6 +53,7 @@ int RunCli(int argc, char** argv, const Registry& registry) {
     AddFitCommand(app, line, &run);
     AddApplyCommand(app, line, &run);
     AddCompareCommand(app, line, &run);
+    AddFaultsCommand(app, line, &run);
     AddModelsCommand(app, line, &run);
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

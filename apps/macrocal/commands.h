@@ -26,6 +26,7 @@ void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run);
 void AddApplyCommand(CLI::App& app, const CommandLine& line, Action* run);
 void AddCompareCommand(CLI::App& app, const CommandLine& line, Action* run);
 void AddModelsCommand(CLI::App& app, const CommandLine& line, Action* run);
+void AddFaultsCommand(CLI::App& app, const CommandLine& line, Action* run);
 
 }  // namespace macrocal::cli
 

@@ -1,0 +1,149 @@
+// Residual-based fault detection after a joint fit (RAIM-style detection,
+// identification and exclusion), for pair and event models alike.
+//
+// The fit is weighted least squares; its residuals r_i (model units) and
+// weights w_i give:
+// - the global test: T = Σ w_i r_i² / σ² against χ² with the fit's degrees
+//   of freedom, where σ is the noise scale: 1 when the weights are inverse
+//   variances (a priori), otherwise estimated robustly, 1.4826 × the median
+//   |u_i| of the unscaled standardised residuals u_i below (a scale the
+//   faults themselves do not inflate);
+// - per reading the w-test (Baarda): w_i = r_i √w_i / (σ √(1 − h_ii)), with
+//   h_ii the leverage of the reading in the least-squares fit (for events:
+//   with every event's stimulus an unknown) and 1 − h_ii its redundancy
+//   number; w_i ~ N(0, 1) without a fault. A reading whose redundancy is
+//   below FaultOptions::min_redundancy cannot be tested (a fault there
+//   moves the fit, not the residual) and is listed as untestable;
+// - per device and role the sum of w_i² over its testable readings against
+//   χ² with that many degrees of freedom, and the kind of fault its
+//   residuals suggest (below).
+//
+// One false-alarm rate α sets every threshold: the global test at α; the
+// readings' w-tests at the Šidák level 1 − (1 − α)^(1/n) over the n
+// testable readings, and the devices' tests likewise over the devices and
+// roles tested, so that α is the family-wise rate of each family.
+//
+// Identification and exclusion: while the global test fails, the worst
+// reading (largest |w| whose test rejects) is excluded, and the fit is
+// repeated and tested again.
+// It stops when the global test passes, when nothing rejects, when the fit
+// would no longer be identifiable, or after `max_rounds`. Against swamping
+// (a good reading excluded because a fault next to it inflated its
+// residual), each excluded reading is then tried back in the final fit and
+// kept if its w-test there does not reject. Masking (faults that hide each
+// other) is met by excluding one at a time and refitting.
+//
+// Devices. A device role is flagged when its test rejects on the final fit,
+// or when at least `min_readings_for_device` of its readings were excluded.
+// Kinds: from its w on the final fit and the raw value of each reading,
+// "bias" (the mean of w dominates its spread), "gain" (w follows the raw
+// value), "noise" (spread without a mean), "outliers" (a fifth of the
+// readings carry the excess, of one sign), "stuck" (event models: the
+// device's readings do not vary while the events it saw do); from its
+// excluded readings against the final fit, "outliers" when they all have one
+// sign (NLOS-like) and "noise" otherwise. A bias or gain error the model's
+// own parameters absorb is no fault and is not seen. Steps and drift (with
+// an order column) are not yet told apart from bias and noise.
+#ifndef MACROCAL_FAULTS_H_
+#define MACROCAL_FAULTS_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "macrocal/fit_request.h"
+#include "macrocal/registry.h"
+#include "macrocal/status.h"
+
+namespace macrocal {
+
+struct FaultOptions {
+  double alpha = 0.01;  // family-wise false-alarm rate of each family
+  int max_rounds = 50;  // exclusions at most
+  double min_redundancy = 0.01;
+  int min_readings_for_device = 3;  // excluded readings that flag a device
+};
+
+struct GlobalTest {
+  double chi2 = 0;  // Σ w r² / σ²
+  int64_t dof = 0;
+  double p_value = 1;
+  double sigma = 1;          // noise scale used, in the model's unit × √w
+  std::string sigma_source;  // "a priori (weights are inverse variances)"
+  bool passed = true;        // p_value ≥ α
+};
+
+struct ReadingTest {
+  int64_t observation = -1;  // index into the dataset's observations
+  int64_t line = 0;          // line of the input file (first data row: 2)
+  std::vector<std::string> devices;  // source, target; or the device
+  // Model units: for an excluded reading, against the final fit (which it
+  // no longer pulls); its w, redundancy and p-value are those of the round
+  // that excluded it.
+  double residual = 0;
+  double standardised_residual = 0;  // w
+  double redundancy = 0;             // 1 − leverage
+  double p_value = 1;                // two-sided, per test
+  bool testable = true;
+};
+
+struct DeviceTest {
+  std::string id;
+  std::string role;      // "transmitter", "receiver", "clock", "sensor", ...
+  std::string kind;      // see the header comment
+  double statistic = 0;  // Σ w² over its testable readings
+  int64_t readings = 0;  // testable readings (the test's dof)
+  double p_value = 1;
+  double effect = 0;  // mean residual (bias, outliers) or residual RMS
+                      // (noise), in the model's unit; gain: the slope of
+                      // the residual against the raw value
+  std::string effect_unit;
+};
+
+struct FaultRound {
+  GlobalTest global;
+  // What this round excluded: a reading (line) or a device role; empty in
+  // the last round.
+  std::string excluded;
+  double statistic = 0;  // |w| of the reading, or the device's Σ w²
+  double p_value = 1;
+};
+
+struct FaultReport {
+  std::string model;
+  std::string unit;  // of residuals and effects
+  double alpha = 0;
+  double reading_threshold = 0;  // |w| above which a reading is flagged
+  int64_t observations = 0;
+  GlobalTest initial, final_test;
+  std::vector<FaultRound> rounds;
+  std::vector<DeviceTest> flagged_devices;
+  // Excluded and still rejected readings, in input order.
+  std::vector<ReadingTest> flagged_observations;
+  std::vector<ReadingTest> untestable;
+  int64_t restored = 0;  // excluded readings tried back in and kept
+  std::vector<std::string> notes;
+  // Per observation of the dataset, from the final fit: excluded in the
+  // end; the residual (model units), standardised residual w and redundancy
+  // 1 − h (NaN where excluded, unused or untestable).
+  std::vector<uint8_t> excluded;
+  std::vector<double> residual, standardised_residual, redundancy;
+};
+
+// Fits `request` (joint method, least squares; the gauge does not matter
+// to any test) and runs detection, identification and exclusion.
+Result<FaultReport> DetectFaults(const Registry& registry,
+                                 const FitRequest& request,
+                                 const FaultOptions& options);
+
+// The report for people, and as JSON with the keys global (chi2, dof,
+// p_value, sigma, sigma_source, passed), rounds, flagged_devices (id, role,
+// kind, statistic, readings, p_value, effect, unit) and
+// flagged_observations (line, devices, residual, standardised_residual,
+// redundancy, p_value), untestable, notes.
+std::string FaultReportText(const FaultReport& report);
+std::string FaultReportJson(const FaultReport& report);
+
+}  // namespace macrocal
+
+#endif  // MACROCAL_FAULTS_H_

@@ -1,0 +1,455 @@
+// Detection, identification and exclusion (faults.h).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "faults/fault_statistics.h"
+#include "faults/leverage.h"
+#include "macrocal/event_fit.h"
+#include "macrocal/faults.h"
+#include "macrocal/number_format.h"
+
+namespace macrocal {
+
+using faults_internal::DeviceRole;
+using faults_internal::RoundResiduals;
+using faults_internal::RoundTests;
+
+namespace {
+
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+EventObservations SubsetReadings(const EventObservations& obs,
+                                 const std::vector<uint8_t>& keep) {
+  EventObservations out;
+  out.devices = obs.devices;
+  out.event_ids = obs.event_ids;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    if (!keep[i]) continue;
+    out.event.push_back(obs.event[i]);
+    out.device.push_back(obs.device[i]);
+    out.value.push_back(obs.value[i]);
+    if (obs.has_truth()) out.truth.push_back(obs.truth[i]);
+    if (!obs.weight.empty()) out.weight.push_back(obs.weight[i]);
+    if (!obs.order.empty()) out.order.push_back(obs.order[i]);
+    out.input_row.push_back(obs.input_row[i]);
+  }
+  return out;
+}
+
+// Residuals of every pair observation (excluded ones too) at `values`.
+std::vector<double> PredictedPairResiduals(const Model& model,
+                                           const PairObservations& obs,
+                                           const ParameterValues& values) {
+  std::vector<double> out(obs.size(), kNan);
+  DesignRows rows;
+  if (!model.Linearize(obs, values, &rows).ok() || rows.target.empty()) {
+    return out;
+  }
+  const int k = rows.num_terms();
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    double p = rows.offset[i];
+    bool usable = true;
+    for (int t = 0; t < k && usable; ++t) {
+      const Term& term = rows.terms[t];
+      const int32_t d = term.endpoint == 0 ? obs.source[i] : obs.target[i];
+      usable = values.usable(d, term.slot);
+      p += rows.coefficients[static_cast<size_t>(i) * k + t] *
+           values.value(d, term.slot);
+    }
+    if (usable) out[i] = p - rows.target[i];
+  }
+  return out;
+}
+
+// Every reading's calibrated value at `values` minus its event's estimated
+// stimulus (the weighted mean of the kept readings of the event).
+std::vector<double> PredictedReadingResiduals(const EventModel& model,
+                                              const EventObservations& obs,
+                                              const std::vector<uint8_t>& keep,
+                                              const ParameterValues& values) {
+  std::vector<double> out(obs.size(), kNan);
+  const std::vector<std::optional<ExactNumber>> c =
+      CalibrateReadings(model, obs, values);
+  for (const std::vector<int64_t>& event : obs.ByEvent()) {
+    int64_t anchor = -1;
+    double sw = 0, swd = 0;
+    for (int64_t i : event) {
+      if (!c[i]) continue;
+      if (anchor < 0) anchor = i;
+      if (!keep[i]) continue;
+      sw += obs.weight_of(i);
+      swd += obs.weight_of(i) * c[i]->Minus(*c[anchor]);
+    }
+    if (!(sw > 0)) continue;
+    for (int64_t i : event) {
+      if (c[i]) out[i] = c[i]->Minus(*c[anchor]) - swd / sw;
+    }
+  }
+  return out;
+}
+
+// The fit of one round on the observations not excluded, spread back over
+// the dataset's indices.
+Result<RoundResiduals> FitRound(const ModelInstance& model, const Dataset& data,
+                                const std::vector<uint8_t>& excluded,
+                                const CalibrationOptions& options) {
+  const int64_t n = data.size();
+  std::vector<uint8_t> keep(n);
+  std::vector<int64_t> index;  // subset position → dataset index
+  for (int64_t i = 0; i < n; ++i) {
+    keep[i] = !excluded[i];
+    if (keep[i]) index.push_back(i);
+  }
+  RoundResiduals round;
+  round.residual.assign(n, kNan);
+  round.weight.assign(n, kNan);
+  round.leverage.assign(n, kNan);
+  std::vector<double> residual, leverage, weight;
+  if (model.kind() == ObservationKind::kPairs) {
+    const PairObservations subset = data.pairs.Subset(keep);
+    Result<CalibrationResult> fit = Calibrate(*model.pair, subset, options);
+    if (!fit.ok()) return fit.status();
+    Result<std::vector<double>> h =
+        faults_internal::PairLeverages(*model.pair, subset, *fit);
+    if (!h.ok()) return h.status();
+    residual = fit->residual;
+    leverage = std::move(h).value();
+    for (int64_t i = 0; i < subset.size(); ++i) {
+      weight.push_back(subset.weight_of(i));
+    }
+    round.dof = fit->statistics.degrees_of_freedom;
+    round.predicted =
+        PredictedPairResiduals(*model.pair, data.pairs, fit->values);
+  } else {
+    const EventObservations subset = SubsetReadings(data.events, keep);
+    Result<EventFitResult> fit = CalibrateEvents(*model.event, subset, options);
+    if (!fit.ok()) return fit.status();
+    Result<std::vector<double>> h = faults_internal::EventLeverages(
+        *model.event, subset, fit->calibration, fit->residual);
+    if (!h.ok()) return h.status();
+    residual = fit->residual;
+    leverage = std::move(h).value();
+    for (int64_t i = 0; i < subset.size(); ++i) {
+      weight.push_back(subset.weight_of(i));
+    }
+    round.dof = fit->calibration.statistics.degrees_of_freedom;
+    round.predicted = PredictedReadingResiduals(*model.event, data.events, keep,
+                                                fit->calibration.values);
+  }
+  for (size_t k = 0; k < index.size(); ++k) {
+    round.residual[index[k]] = residual[k];
+    round.leverage[index[k]] = leverage[k];
+    round.weight[index[k]] = weight[k];
+  }
+  return round;
+}
+
+// Every device in every role it plays.
+std::vector<DeviceRole> DeviceRoles(const Dataset& data) {
+  std::map<std::pair<int32_t, int>, std::vector<int64_t>> roles;
+  for (int64_t i = 0; i < data.size(); ++i) {
+    if (data.kind == ObservationKind::kPairs) {
+      roles[{data.pairs.source[i], 0}].push_back(i);
+      roles[{data.pairs.target[i], 1}].push_back(i);
+    } else {
+      roles[{data.events.device[i], 0}].push_back(i);
+    }
+  }
+  std::vector<DeviceRole> out;
+  for (auto& [key, readings] : roles) {
+    out.push_back({key.first, key.second, std::move(readings)});
+  }
+  return out;
+}
+
+std::vector<double> RawValues(const Dataset& data) {
+  std::vector<double> raw(data.size());
+  for (int64_t i = 0; i < data.size(); ++i) {
+    raw[i] = data.kind == ObservationKind::kPairs
+                 ? data.pairs.value[i]
+                 : data.events.value[i].ToDouble();
+  }
+  return raw;
+}
+
+// Event models: a device whose readings never change while the events it
+// saw are read differently by others.
+std::vector<uint8_t> StuckDevices(const Dataset& data) {
+  std::vector<uint8_t> stuck(data.devices().size(), 0);
+  if (data.kind != ObservationKind::kEvents) return stuck;
+  const EventObservations& obs = data.events;
+  std::vector<double> lo(obs.devices.size(), INFINITY);
+  std::vector<double> hi(obs.devices.size(), -INFINITY);
+  std::vector<int64_t> count(obs.devices.size(), 0);
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    const double v = obs.value[i].ToDouble();
+    lo[obs.device[i]] = std::min(lo[obs.device[i]], v);
+    hi[obs.device[i]] = std::max(hi[obs.device[i]], v);
+    ++count[obs.device[i]];
+  }
+  for (int32_t d = 0; d < obs.devices.size(); ++d) {
+    if (count[d] < 3 || hi[d] > lo[d]) continue;
+    // Do the others vary over its events?
+    std::set<int32_t> events;
+    for (int64_t i = 0; i < obs.size(); ++i) {
+      if (obs.device[i] == d) events.insert(obs.event[i]);
+    }
+    std::map<int32_t, std::pair<double, double>> range;
+    for (int64_t i = 0; i < obs.size(); ++i) {
+      if (obs.device[i] == d || !events.count(obs.event[i])) continue;
+      (void)range;
+      const double v = obs.value[i].ToDouble();
+      auto [it, inserted] = range.emplace(obs.device[i], std::make_pair(v, v));
+      it->second.first = std::min(it->second.first, v);
+      it->second.second = std::max(it->second.second, v);
+    }
+    for (const auto& [other, r] : range) {
+      if (r.second > r.first) stuck[d] = 1;
+    }
+  }
+  return stuck;
+}
+
+std::string RoleName(const ModelInstance& model, int role) {
+  const std::vector<std::string> roles = model.roles();
+  return role < static_cast<int>(roles.size()) ? roles[role] : "device";
+}
+
+ReadingTest MakeReadingTest(const Dataset& data, int64_t i,
+                            const RoundResiduals& round,
+                            const RoundTests& tests) {
+  ReadingTest r;
+  r.observation = i;
+  r.line = data.table.LineNumber(data.input_row(i));
+  if (data.kind == ObservationKind::kPairs) {
+    r.devices = {data.pairs.devices.name(data.pairs.source[i]),
+                 data.pairs.devices.name(data.pairs.target[i])};
+  } else {
+    r.devices = {data.events.devices.name(data.events.device[i])};
+  }
+  r.residual = round.residual[i];
+  r.standardised_residual = tests.w[i];
+  r.redundancy = tests.redundancy[i];
+  r.testable = tests.testable[i] != 0;
+  r.p_value =
+      r.testable ? faults_internal::NormalTwoSidedTail(tests.w[i]) : kNan;
+  return r;
+}
+
+}  // namespace
+
+Result<FaultReport> DetectFaults(const Registry& registry,
+                                 const FitRequest& request,
+                                 const FaultOptions& options) {
+  if (!(options.alpha > 0 && options.alpha < 1)) {
+    return InvalidArgument(
+        "the false-alarm rate alpha must be in (0, 1), got " +
+        FormatShortest(options.alpha));
+  }
+  if (!request.calibration.priors.empty() ||
+      !request.constraints.prior_specs.empty() ||
+      !request.constraints.prior_file.empty()) {
+    return InvalidArgument(
+        "fault detection does not take priors yet (their rows would change "
+        "every leverage)");
+  }
+  // The joint least-squares fit in the reference gauge: every test is
+  // gauge-invariant, and the leverages need a fit without free directions.
+  FitRequest fit_request = request;
+  fit_request.calibration.method = Method::kJoint;
+  fit_request.method_given = true;
+  fit_request.calibration.gauge = GaugePolicy::kReference;
+  fit_request.calibration.loss = Loss::kSquared;
+  fit_request.calibration.uncertainty = UncertaintyMode::kOff;
+  Result<FitOutcome> first = Fit(registry, fit_request);
+  if (!first.ok()) return first.status();
+  const ModelInstance& model = first->model;
+  const Dataset& data = first->data;
+  CalibrationOptions options_used = fit_request.calibration;
+  if (Status s = AddConstraints(request.constraints, model, data.devices(),
+                                &options_used);
+      !s.ok()) {
+    return s;
+  }
+  const bool a_priori = options_used.weights_are_inverse_variances;
+  FaultReport report;
+  report.model = model.name();
+  report.unit = model.residual_unit();
+  report.alpha = options.alpha;
+  report.observations = data.size();
+  if (request.calibration.loss != Loss::kSquared) {
+    report.notes.push_back(
+        "the tests run on the least-squares fit; the robust loss asked for "
+        "is not used here");
+  }
+  const std::vector<DeviceRole> roles = DeviceRoles(data);
+  const std::vector<double> raw = RawValues(data);
+  const std::vector<uint8_t> stuck = StuckDevices(data);
+  std::vector<uint8_t> excluded(data.size(), 0);
+  std::vector<int64_t> excluded_readings;  // one at a time, in order
+  // What each excluded reading showed in the round that excluded it.
+  std::vector<ReadingTest> at_exclusion(data.size());
+  Result<RoundResiduals> round = FitRound(model, data, excluded, options_used);
+  if (!round.ok()) return round.status();
+  RoundTests tests = faults_internal::TestRound(*round, options, a_priori);
+  report.initial = tests.global;
+  for (int k = 0;; ++k) {
+    FaultRound fr;
+    fr.global = tests.global;
+    if (tests.global.passed || tests.global.dof <= 0 ||
+        k >= options.max_rounds) {
+      if (tests.global.dof <= 0) {
+        report.notes.push_back(
+            "no degrees of freedom left: nothing can be tested");
+      } else if (!tests.global.passed && k >= options.max_rounds) {
+        report.notes.push_back("stopped after " +
+                               std::to_string(options.max_rounds) +
+                               " exclusions (max_rounds)");
+      }
+      report.rounds.push_back(fr);
+      break;
+    }
+    // The worst reading, and whether a device role stands behind it.
+    int64_t worst = -1;
+    for (size_t i = 0; i < tests.w.size(); ++i) {
+      if (!tests.testable[i]) continue;
+      if (worst < 0 || std::abs(tests.w[i]) > std::abs(tests.w[worst])) {
+        worst = static_cast<int64_t>(i);
+      }
+    }
+    if (worst < 0 || std::abs(tests.w[worst]) <= tests.reading_threshold) {
+      report.notes.push_back(
+          "the global test fails but no single reading's w-test rejects: "
+          "the noise may be larger than the weights say, or spread over many "
+          "readings");
+      report.rounds.push_back(fr);
+      break;
+    }
+    std::vector<uint8_t> trial = excluded;
+    trial[worst] = 1;
+    fr.excluded =
+        "line " + std::to_string(data.table.LineNumber(data.input_row(worst)));
+    fr.statistic = std::abs(tests.w[worst]);
+    fr.p_value = faults_internal::NormalTwoSidedTail(tests.w[worst]);
+    Result<RoundResiduals> next = FitRound(model, data, trial, options_used);
+    if (!next.ok()) {
+      report.notes.push_back("excluding " + fr.excluded +
+                             " would leave the fit unidentifiable (" +
+                             next.status().message() + "): stopped");
+      fr.excluded.clear();
+      report.rounds.push_back(fr);
+      break;
+    }
+    report.rounds.push_back(fr);
+    excluded_readings.push_back(worst);
+    at_exclusion[worst] = MakeReadingTest(data, worst, *round, tests);
+    excluded = std::move(trial);
+    round = std::move(next);
+    tests = faults_internal::TestRound(*round, options, a_priori);
+  }
+  // Against swamping: each excluded reading tried back in.
+  for (int64_t i : excluded_readings) {
+    std::vector<uint8_t> trial = excluded;
+    trial[i] = 0;
+    Result<RoundResiduals> back = FitRound(model, data, trial, options_used);
+    if (!back.ok()) continue;
+    const RoundTests t = faults_internal::TestRound(*back, options, a_priori);
+    if (t.testable[i] && std::abs(t.w[i]) <= t.reading_threshold &&
+        t.global.passed) {
+      excluded = std::move(trial);
+      round = std::move(back);
+      tests = t;
+      ++report.restored;
+    }
+  }
+  report.final_test = tests.global;
+  report.reading_threshold = tests.reading_threshold;
+  report.excluded = excluded;
+  report.residual = round->residual;
+  report.standardised_residual = tests.w;
+  report.redundancy = tests.redundancy;
+  // Flagged readings: the excluded ones, as they showed when excluded;
+  // untestable ones of the final fit.
+  for (int64_t i = 0; i < data.size(); ++i) {
+    if (excluded[i]) {
+      // Its test as when excluded; its residual against the final fit,
+      // which it no longer pulls.
+      ReadingTest t = at_exclusion[i];
+      t.residual = round->predicted[i];
+      report.flagged_observations.push_back(t);
+    } else if (std::isfinite(round->residual[i]) && !tests.testable[i]) {
+      report.untestable.push_back(MakeReadingTest(data, i, *round, tests));
+    }
+  }
+  // Devices: those whose test rejects on the final fit (kind from their
+  // residuals there), and those with several readings excluded, judged by
+  // the excluded readings' residuals against the final fit: of one sign
+  // "outliers" (NLOS-like), of both "noise".
+  const double device_level = faults_internal::SidakLevel(
+      options.alpha, static_cast<int64_t>(roles.size()));
+  for (const DeviceRole& role : roles) {
+    DeviceTest t = faults_internal::TestDeviceRole(role, *round, tests, raw,
+                                                   stuck[role.device]);
+    int64_t dropped = 0, positive = 0;
+    double sum_w2 = 0, sum_r = 0, sum_r2 = 0;
+    for (int64_t i : role.readings) {
+      if (!excluded[i]) continue;
+      ++dropped;
+      const double w = at_exclusion[i].standardised_residual;
+      sum_w2 += w * w;
+      const double r = round->predicted[i];
+      if (std::isfinite(r)) {
+        sum_r += r;
+        sum_r2 += r * r;
+        positive += r > 0;
+      }
+    }
+    const bool rejects = t.p_value < device_level;
+    if (!rejects && dropped >= options.min_readings_for_device) {
+      const bool one_sided = positive == 0 || positive == dropped;
+      t.kind = one_sided ? "outliers" : "noise";
+      t.statistic = sum_w2;
+      t.readings = dropped;
+      t.p_value = faults_internal::ChiSquaredUpperTail(
+          sum_w2, static_cast<double>(dropped));
+      t.effect = one_sided ? sum_r / static_cast<double>(dropped)
+                           : std::sqrt(sum_r2 / static_cast<double>(dropped));
+    } else if (!rejects) {
+      continue;
+    } else if (t.kind != "gain") {
+      // The size of the effect over all its readings, excluded ones too,
+      // against the final fit.
+      double sum = 0, sum2 = 0, count = 0;
+      for (int64_t i : role.readings) {
+        const double r = round->predicted[i];
+        if (!std::isfinite(r)) continue;
+        sum += r;
+        sum2 += r * r;
+        count += 1;
+      }
+      if (count > 0) {
+        t.effect = t.kind == "noise" ? std::sqrt(sum2 / count) : sum / count;
+      }
+    }
+    t.id = data.devices().name(role.device);
+    t.role = RoleName(model, role.role);
+    report.flagged_devices.push_back(t);
+  }
+  for (DeviceTest& t : report.flagged_devices) {
+    t.effect_unit =
+        t.kind == "gain" ? report.unit + " per unit of reading" : report.unit;
+  }
+  std::sort(report.flagged_devices.begin(), report.flagged_devices.end(),
+            [](const DeviceTest& a, const DeviceTest& b) {
+              return a.p_value < b.p_value;
+            });
+  return report;
+}
+
+}  // namespace macrocal
