@@ -120,6 +120,17 @@ Status CheckOutputPaths(const std::vector<RolePath>& inputs,
                                         : Identify(in.path, STDIN_FILENO,
                                                    /*is_output=*/false));
   }
+  // Standard input can be read once.
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    for (size_t e = 0; e < i; ++e) {
+      if (inputs[i].path == "-" && inputs[e].path == "-") {
+        return InvalidArgument(Describe(inputs[e], false) + " and " +
+                               Describe(inputs[i], false) +
+                               " both read standard input ('-'), which can "
+                               "be read only once; give one of them a file");
+      }
+    }
+  }
   std::vector<std::optional<Identity>> output_ids;
   for (size_t o = 0; o < outputs.size(); ++o) {
     const RolePath& out = outputs[o];

@@ -68,6 +68,14 @@ Status Registry::Add(ModelPlugin plugin) {
   if (plugin.methods.empty()) {
     return InvalidArgument("model '" + plugin.name + "' lists no method");
   }
+  // Folds must keep together what one observation shares: an event's
+  // readings, or a directed pair's repeated observations.
+  if ((plugin.split == SplitRule::kEvent) == pairs) {
+    return InvalidArgument(
+        "model '" + plugin.name + "': its fold rule (" +
+        (plugin.split == SplitRule::kEvent ? "by event" : "by directed pair") +
+        ") does not fit its observations (" + ToString(plugin.kind) + ")");
+  }
   std::set<std::string> seen;
   for (const OptionSpec& s : plugin.options) {
     if (!seen.insert(s.name).second) {

@@ -140,6 +140,11 @@ Result<EventFitResult> CalibrateEvents(const EventModel& model,
         FitChainedReference(model, obs, pairs, options);
     if (!fit.ok()) return fit.status();
     result.calibration = std::move(fit).value();
+    // The joint path adds them through the core's checks.
+    for (std::string& note :
+         model.PlausibilityNotes(obs, result.calibration.values)) {
+      result.calibration.notes.push_back(std::move(note));
+    }
   } else {
     return InvalidArgument(std::string("method '") + ToString(options.method) +
                            "' is not available for event observations "

@@ -156,7 +156,8 @@ Result<CompareOutcome> Compare(const Registry& registry,
   if (!data.ok()) return data.status();
   out.input_rows = data->size();
   out.devices = data->devices().size();
-  if (model->kind() == ObservationKind::kPairs) {
+  // The plugin's fold rule (the registry checked it fits the kind).
+  if (model->plugin->split == SplitRule::kDirectedPair) {
     if (request.blocked) {
       return InvalidArgument(
           "blocked folds are for event models (events have an order); pair "
