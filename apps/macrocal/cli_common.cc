@@ -1,6 +1,7 @@
 #include "cli_common.h"
 
 #include <iostream>
+#include <set>
 
 namespace macrocal::cli {
 
@@ -41,11 +42,34 @@ std::string FlagName(const std::string& option) {
   return flag;
 }
 
+std::string PluginFlagName(const std::string& option, const std::string& plugin,
+                           bool layout) {
+  // The flags of fit, apply, compare and faults (models) and of simulate
+  // (layouts) that a plugin option of the same name would meet.
+  static const std::set<std::string> kModelCommandFlags = {
+      "aggregate",   "alpha",      "anchors",
+      "folds",       "format",     "help",
+      "hold",        "hold_file",  "loss",
+      "loss_tuning", "max_rounds", "method",
+      "methods",     "model",      "option",
+      "output",      "params",     "prior",
+      "prior_file",  "reference",  "reference_receiver",
+      "residuals",   "seed",       "sigma_from_weights",
+      "uncertainty"};
+  static const std::set<std::string> kLayoutCommandFlags = {
+      "help", "option", "output", "truth_params"};
+  const auto& taken = layout ? kLayoutCommandFlags : kModelCommandFlags;
+  return FlagName(taken.count(option) ? plugin + "_" + option : option);
+}
+
 void PluginFlags::Add(CLI::App* app, const std::vector<OptionSpec>& specs,
                       const std::string& owner, bool with_option_flag) {
   for (const OptionSpec& spec : specs) {
     if (spec.from_data) continue;
-    const std::string flag = FlagName(spec.name);
+    // `owner` is "model NAME" or "layout NAME".
+    const std::string flag =
+        PluginFlagName(spec.name, owner.substr(owner.find(' ') + 1),
+                       owner.rfind("layout ", 0) == 0);
     if (app->get_option_no_throw(flag) != nullptr) continue;
     flags_.push_back(Flag{&spec, nullptr, {}, false});
     Flag& f = flags_.back();

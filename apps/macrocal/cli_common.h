@@ -21,6 +21,11 @@ int Fail(const std::string& command, const Status& status);
 
 // The flag of an option: "tie_tx_rx" -> "--tie-tx-rx".
 std::string FlagName(const std::string& option);
+// The flag of a plugin's option: FlagName, except that an option named as a
+// flag of the commands it reaches gets its plugin's name in front ("output"
+// of rssi -> "--rssi-output"); `layout`: a simulator's option (simulate).
+std::string PluginFlagName(const std::string& option, const std::string& plugin,
+                           bool layout);
 
 // The options of one plugin (a model or a simulator layout) as flags, plus
 // `--option key=value` for any of them.

@@ -16,14 +16,16 @@ struct ModelsArgs {
   std::string format = "text";
 };
 
-nlohmann::ordered_json OptionsJson(const std::vector<OptionSpec>& specs) {
+nlohmann::ordered_json OptionsJson(const std::vector<OptionSpec>& specs,
+                                   const std::string& owner, bool layout) {
   nlohmann::ordered_json out = nlohmann::ordered_json::array();
   for (const OptionSpec& s : specs) {
-    nlohmann::ordered_json o = {{"name", s.name},
-                                {"flag", s.from_data ? "" : FlagName(s.name)},
-                                {"type", ToString(s.type)},
-                                {"default", s.default_value},
-                                {"help", s.help}};
+    nlohmann::ordered_json o = {
+        {"name", s.name},
+        {"flag", s.from_data ? "" : PluginFlagName(s.name, owner, layout)},
+        {"type", ToString(s.type)},
+        {"default", s.default_value},
+        {"help", s.help}};
     if (!s.choices.empty()) o["choices"] = s.choices;
     if (s.from_data) o["from_data"] = true;
     out.push_back(std::move(o));
@@ -31,10 +33,12 @@ nlohmann::ordered_json OptionsJson(const std::vector<OptionSpec>& specs) {
   return out;
 }
 
-void OptionsText(const std::vector<OptionSpec>& specs, std::ostream& out) {
+void OptionsText(const std::vector<OptionSpec>& specs, const std::string& owner,
+                 bool layout, std::ostream& out) {
   for (const OptionSpec& s : specs) {
-    out << "    " << (s.from_data ? s.name : FlagName(s.name)) << " ("
-        << ToString(s.type);
+    out << "    "
+        << (s.from_data ? s.name : PluginFlagName(s.name, owner, layout))
+        << " (" << ToString(s.type);
     if (!s.default_value.is_null()) {
       out << ", default "
           << (s.default_value.is_string() ? s.default_value.get<std::string>()
@@ -76,23 +80,23 @@ int RunModels(const ModelsArgs& args) {
                         {"description", s.description}});
     }
     text << "  options:\n";
-    OptionsText(p->options, text);
+    OptionsText(p->options, p->name, false, text);
     models.push_back({{"name", p->name},
                       {"kind", ToString(p->kind)},
                       {"summary", p->summary},
                       {"methods", method_names},
                       {"parameters", params},
-                      {"options", OptionsJson(p->options)}});
+                      {"options", OptionsJson(p->options, p->name, false)}});
   }
   nlohmann::ordered_json layouts = nlohmann::ordered_json::array();
   text << "\nsimulator layouts (macrocal simulate LAYOUT):\n";
   for (const SimulatorPlugin* s : args.registry->simulators()) {
     text << s->layout << " (model " << s->model << "): " << s->summary << "\n";
-    OptionsText(s->options, text);
+    OptionsText(s->options, s->layout, true, text);
     layouts.push_back({{"layout", s->layout},
                        {"model", s->model},
                        {"summary", s->summary},
-                       {"options", OptionsJson(s->options)}});
+                       {"options", OptionsJson(s->options, s->layout, true)}});
   }
   if (args.format == "json") {
     std::cout << nlohmann::ordered_json{{"models", models},
