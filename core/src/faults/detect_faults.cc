@@ -291,6 +291,10 @@ Result<FaultReport> DetectFaults(const Registry& registry,
   const std::vector<DeviceRole> roles = DeviceRoles(data);
   const std::vector<double> raw = RawValues(data);
   const std::vector<uint8_t> stuck = StuckDevices(data);
+  const std::vector<std::vector<int64_t>> readings_of_event =
+      data.kind == ObservationKind::kEvents
+          ? data.events.ByEvent()
+          : std::vector<std::vector<int64_t>>{};
   std::vector<uint8_t> excluded(data.size(), 0);
   std::vector<int64_t> excluded_readings;  // one at a time, in order
   // What each excluded reading showed in the round that excluded it.
@@ -299,6 +303,27 @@ Result<FaultReport> DetectFaults(const Registry& registry,
   if (!round.ok()) return round.status();
   RoundTests tests = faults_internal::TestRound(*round, options, a_priori);
   report.initial = tests.global;
+  // A stuck device (its readings never change while the events it saw do)
+  // carries no information and pulls every event's estimated stimulus: it
+  // goes first, whole.
+  for (int32_t d = 0; d < static_cast<int32_t>(stuck.size()); ++d) {
+    if (!stuck[d]) continue;
+    std::vector<uint8_t> trial = excluded;
+    for (int64_t i = 0; i < data.size(); ++i) {
+      if (data.events.device[i] == d) trial[i] = 1;
+    }
+    Result<RoundResiduals> next = FitRound(model, data, trial, options_used);
+    if (!next.ok()) continue;
+    FaultRound fr;
+    fr.global = tests.global;
+    fr.excluded = RoleName(model, 0) + " " + data.devices().name(d) +
+                  " (stuck: its readings do not change while the events it "
+                  "saw do)";
+    report.rounds.push_back(fr);
+    excluded = std::move(trial);
+    round = std::move(next);
+    tests = faults_internal::TestRound(*round, options, a_priori);
+  }
   for (int k = 0;; ++k) {
     FaultRound fr;
     fr.global = tests.global;
@@ -335,6 +360,28 @@ Result<FaultReport> DetectFaults(const Registry& registry,
     trial[worst] = 1;
     fr.excluded =
         "line " + std::to_string(data.table.LineNumber(data.input_row(worst)));
+    // An event read by two devices gives both readings the same |w|: the
+    // test says the event disagrees, not which reading is wrong, so the
+    // event goes as a whole.
+    std::vector<int64_t> partners;
+    if (data.kind == ObservationKind::kEvents) {
+      for (int64_t i : readings_of_event[data.events.event[worst]]) {
+        if (i != worst && !excluded[i] && std::isfinite(round->residual[i])) {
+          partners.push_back(i);
+        }
+      }
+      if (partners.size() == 1) {
+        trial[partners[0]] = 1;
+        fr.excluded =
+            "event " + data.events.event_ids[data.events.event[worst]] +
+            " (lines " + fr.excluded.substr(5) + ", " +
+            std::to_string(data.table.LineNumber(data.input_row(partners[0]))) +
+            "; with two readings the test cannot say which is "
+            "wrong)";
+      } else {
+        partners.clear();
+      }
+    }
     fr.statistic = std::abs(tests.w[worst]);
     fr.p_value = faults_internal::NormalTwoSidedTail(tests.w[worst]);
     Result<RoundResiduals> next = FitRound(model, data, trial, options_used);
@@ -349,6 +396,10 @@ Result<FaultReport> DetectFaults(const Registry& registry,
     report.rounds.push_back(fr);
     excluded_readings.push_back(worst);
     at_exclusion[worst] = MakeReadingTest(data, worst, *round, tests);
+    for (int64_t i : partners) {
+      excluded_readings.push_back(i);
+      at_exclusion[i] = MakeReadingTest(data, i, *round, tests);
+    }
     excluded = std::move(trial);
     round = std::move(next);
     tests = faults_internal::TestRound(*round, options, a_priori);
@@ -411,7 +462,14 @@ Result<FaultReport> DetectFaults(const Registry& registry,
       }
     }
     const bool rejects = t.p_value < device_level;
-    if (!rejects && dropped >= options.min_readings_for_device) {
+    if (stuck[role.device]) {
+      // Excluded before any test: no statistic.
+      t.kind = "stuck";
+      t.statistic = kNan;
+      t.readings = dropped;
+      t.p_value = kNan;
+      t.effect = dropped > 0 ? sum_r / static_cast<double>(dropped) : 0;
+    } else if (!rejects && dropped >= options.min_readings_for_device) {
       const bool one_sided = positive == 0 || positive == dropped;
       t.kind = one_sided ? "outliers" : "noise";
       t.statistic = sum_w2;

@@ -80,6 +80,8 @@ void AddRow(std::vector<std::pair<int32_t, double>> entries, double weight,
   ++r.num_rows;
 }
 
+Result<std::vector<double>> HatDiagonalOfUsed(const HatProblem& p);
+
 // h of every row of `p` (its quadratic form with the row's block of C).
 Result<std::vector<double>> HatDiagonal(const HatProblem& p) {
   std::vector<double> h(p.rows.num_rows, kNan);
@@ -87,6 +89,25 @@ Result<std::vector<double>> HatDiagonal(const HatProblem& p) {
     std::fill(h.begin(), h.end(), 0.0);
     return h;
   }
+  // Only the unknowns some row touches: one no row sees (a coefficient
+  // that is zero in every row) changes no leverage.
+  HatProblem compact = p;
+  std::vector<int32_t> index(p.rows.num_columns, -1);
+  int32_t used = 0;
+  for (int32_t& c : compact.rows.column) {
+    if (c < 0) continue;
+    if (index[c] < 0) index[c] = used++;
+    c = index[c];
+  }
+  for (std::vector<int32_t>& block : compact.blocks) {
+    for (int32_t& c : block) c = index[c];
+  }
+  compact.rows.num_columns = used;
+  return HatDiagonalOfUsed(compact);
+}
+
+Result<std::vector<double>> HatDiagonalOfUsed(const HatProblem& p) {
+  std::vector<double> h(p.rows.num_rows, kNan);
   CovarianceRequest request;
   request.blocks = p.blocks;
   request.max_factor_nonzeros = std::numeric_limits<double>::infinity();
