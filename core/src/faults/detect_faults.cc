@@ -442,15 +442,40 @@ Result<FaultReport> DetectFaults(const Registry& registry,
   // residuals there), and those with several readings excluded, judged by
   // the excluded readings' residuals against the final fit: of one sign
   // "outliers" (NLOS-like), of both "noise".
+  // Against swamping between devices: in order of their first test, each
+  // device role flagged takes its readings out of the later ones' tests (a
+  // noisy transmitter's ranges would otherwise make its receivers look
+  // noisy too).
   const double device_level = faults_internal::SidakLevel(
       options.alpha, static_cast<int64_t>(roles.size()));
-  for (const DeviceRole& role : roles) {
-    DeviceTest t = faults_internal::TestDeviceRole(role, *round, tests, raw,
+  // Order: the roles whose test rejects, most significant first, then by
+  // how many of their readings were excluded.
+  std::vector<size_t> order(roles.size());
+  std::vector<double> first_p(roles.size());
+  std::vector<int64_t> excluded_count(roles.size(), 0);
+  for (size_t k = 0; k < roles.size(); ++k) {
+    order[k] = k;
+    first_p[k] = faults_internal::TestDeviceRole(roles[k], *round, tests, raw,
+                                                 stuck[roles[k].device])
+                     .p_value;
+    for (int64_t i : roles[k].readings) excluded_count[k] += excluded[i];
+  }
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    const bool ra = first_p[a] < device_level, rb = first_p[b] < device_level;
+    if (ra != rb) return ra;
+    if (ra) return first_p[a] < first_p[b];
+    return excluded_count[a] > excluded_count[b];
+  });
+  RoundTests masked = tests;
+  std::vector<uint8_t> explained(data.size(), 0);  // by a flagged role
+  for (size_t k : order) {
+    const DeviceRole& role = roles[k];
+    DeviceTest t = faults_internal::TestDeviceRole(role, *round, masked, raw,
                                                    stuck[role.device]);
     int64_t dropped = 0, positive = 0;
     double sum_w2 = 0, sum_r = 0, sum_r2 = 0;
     for (int64_t i : role.readings) {
-      if (!excluded[i]) continue;
+      if (!excluded[i] || explained[i]) continue;
       ++dropped;
       const double w = at_exclusion[i].standardised_residual;
       sum_w2 += w * w;
@@ -498,6 +523,10 @@ Result<FaultReport> DetectFaults(const Registry& registry,
     t.id = data.devices().name(role.device);
     t.role = RoleName(model, role.role);
     report.flagged_devices.push_back(t);
+    for (int64_t i : role.readings) {
+      masked.testable[i] = 0;
+      explained[i] = 1;
+    }
   }
   for (DeviceTest& t : report.flagged_devices) {
     t.effect_unit =
