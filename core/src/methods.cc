@@ -25,9 +25,18 @@ constexpr NameTable<UncertaintyMode, 3> kUncertaintyNames{
      {UncertaintyMode::kOff, "off"}},
     "uncertainty mode"};
 
+constexpr NameTable<Termination, 3> kTerminationNames{
+    {{Termination::kDirect, "direct"},
+     {Termination::kConverged, "converged"},
+     {Termination::kIterationLimit, "iteration limit"}},
+    "termination"};
+
 }  // namespace
 
 const char* ToString(Method method) { return kMethodNames.Name(method); }
+const char* ToString(Termination termination) {
+  return kTerminationNames.Name(termination);
+}
 
 std::vector<Method> AllMethods() {
   return {Method::kNone, Method::kUniform, Method::kIterative, Method::kMean,

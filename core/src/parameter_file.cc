@@ -129,6 +129,7 @@ nlohmann::json ParametersToJson(const ParameterReport& report) {
               {"robust_scale", st.robust_scale},
               {"downweighted", st.downweighted},
               {"residual_unit", report.residual_unit},
+              {"termination", ToString(st.termination)},
               {"backend", st.backend},
               {"factor_nonzeros", st.factor_nonzeros},
               {"stages", result.stages},

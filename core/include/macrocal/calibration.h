@@ -168,6 +168,13 @@ struct ComponentGauge {
   int64_t unidentified = 0;
 };
 
+// How the last stage's solve ended: one direct least-squares solve (a
+// linear model with squared loss), or an iteration (robust reweighting,
+// Gauss–Newton) that met its convergence test or ran out of iterations (the
+// last iterate is reported, with a note).
+enum class Termination { kDirect, kConverged, kIterationLimit };
+const char* ToString(Termination termination);
+
 struct FitStatistics {
   int64_t observations = 0;  // rows used by the last stage
   int64_t unknowns = 0;      // estimated unknowns
@@ -189,6 +196,7 @@ struct FitStatistics {
   int nonlinear_iterations = 0;
   int step_halvings = 0;
   bool nonlinear_converged = false;
+  Termination termination = Termination::kDirect;
   // The linear solver and ordering of the last solve, e.g. "CHOLMOD
   // supernodal LLt, ordering AMD", and the size of its Cholesky factor: the
   // same for the same input. The timings differ run to run: reports that

@@ -159,6 +159,8 @@ Result<StageOutcome> SolveNonlinearStage(
   st.nonlinear_iterations = iterations;
   st.step_halvings = halvings;
   st.nonlinear_converged = !criterion.empty();
+  st.termination = st.nonlinear_converged ? Termination::kConverged
+                                          : Termination::kIterationLimit;
   st.weighted_rss = st.chi2 = chi2;
   st.reduced_chi2 = st.degrees_of_freedom > 0
                         ? chi2 / static_cast<double>(st.degrees_of_freedom)

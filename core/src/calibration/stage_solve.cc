@@ -299,6 +299,10 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
                         ? st.chi2 / static_cast<double>(st.degrees_of_freedom)
                         : 0.0;
   st.irls_iterations = irls_iterations;
+  if (irls_iterations > 0) {
+    st.termination =
+        irls_converged ? Termination::kConverged : Termination::kIterationLimit;
+  }
   st.robust_scale = robust_scale;
   outcome.robust_weight.assign(obs_.size(),
                                std::numeric_limits<double>::quiet_NaN());
