@@ -12,6 +12,7 @@ endif()
 option(MACROCAL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(MACROCAL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(MACROCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MACROCAL_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only)" OFF)
 
 # Warnings are errors in all project code (third-party headers are SYSTEM).
 set(MACROCAL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion
@@ -24,6 +25,16 @@ if(MACROCAL_SANITIZE)
   # -O1 -g1: fast to build, readable stacks, still catches what ASan/UBSan do.
   add_compile_options(-O1 -g1 -fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(MACROCAL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "MACROCAL_FUZZ=ON needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  # Every library is instrumented for coverage and checked by ASan + UBSan;
+  # only the harnesses link libFuzzer's main (tests/fuzz/CMakeLists.txt).
+  add_compile_options(-O1 -g -fsanitize=fuzzer-no-link,address,undefined
+                      -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -54,4 +65,7 @@ add_subdirectory(examples)
 if(MACROCAL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(MACROCAL_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

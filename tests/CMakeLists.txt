@@ -43,6 +43,11 @@ macrocal_add_test_dir(core)
 macrocal_add_test_dir(plugins/ranging)
 # macrocal_add_test_dir(plugins/clock)  # being ported to the event core
 macrocal_add_test_dir(apps)
+# The fuzz harnesses' bodies, replayed over their corpora and crashes
+# (fuzz/README.md); the libFuzzer targets themselves are fuzz/CMakeLists.txt.
+macrocal_add_test_dir(fuzz)
+file(GLOB fuzz_harnesses CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzzer.cc)
+target_sources(fuzz_tests PRIVATE ${fuzz_harnesses} fuzz/fuzz_support.cc)
 
 # The regression corpus (regression/README.md): one test per case file,
 # discovered when apps_tests is linked. The list of case names is a link

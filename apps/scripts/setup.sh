@@ -8,7 +8,9 @@ packages=(cmake ninja-build g++ pkg-config
   libopenblas0-serial
   libboost-graph-dev libboost-math-dev
   libgtest-dev libgmock-dev libbenchmark-dev libceres-dev
-  libcli11-dev nlohmann-json3-dev)
+  libcli11-dev nlohmann-json3-dev
+  # The fuzz harnesses (apps/scripts/fuzz.sh): clang with libFuzzer.
+  clang libclang-rt-14-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

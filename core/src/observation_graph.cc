@@ -49,7 +49,7 @@ ObservationGraph::ObservationGraph(
                                          boost::no_property, boost::no_property,
                                          int32_t, int64_t>;
   Graph graph(boost::edges_are_sorted, edges.begin(), edges.end(),
-              static_cast<size_t>(num_devices_));
+              static_cast<Graph::vertices_size_type>(num_devices_));
   std::vector<int32_t> raw(num_devices_, 0);
   if (num_devices_ > 0) {
     boost::connected_components(
