@@ -2064,10 +2064,13 @@ Result<UserConstraints> ResolveUserConstraints(
           !st.ok()) {
         return st;
       }
-      if (!std::isfinite(p.mean) || !(p.sigma > 0) || !std::isfinite(p.sigma)) {
+      const double weight = 1.0 / (p.sigma * p.sigma);
+      if (!std::isfinite(p.mean) || !(p.sigma > 0) || !std::isfinite(weight) ||
+          !(weight > 0)) {
         return InvalidArgument("prior on " + p.parameter +
                                ": the mean must be finite and sigma a "
-                               "positive finite number");
+                               "positive number whose weight 1/sigma^2 is "
+                               "finite and positive");
       }
       int64_t on_held = 0;
       for (int32_t d : devices) {
@@ -2078,7 +2081,7 @@ Result<UserConstraints> ResolveUserConstraints(
             continue;
           }
           user.prior_mean[key] = p.mean;
-          user.prior_weight[key] = 1.0 / (p.sigma * p.sigma);
+          user.prior_weight[key] = weight;
         }
       }
       if (on_held > 0) {

@@ -117,20 +117,18 @@ Result<std::string> ReadInputFile(const std::string& path,
   try {
     // A regular file: one read() fills the buffer and a second sees the
     // end. Streams grow the buffer as they go.
+    // At most max_bytes + 1 bytes are held: one more than the limit tells
+    // an input over it (a stream shorter than a chunk included).
+    const size_t held_limit = max_bytes == SIZE_MAX ? max_bytes : max_bytes + 1;
     const size_t capacity = regular && info.st_size > 0
                                 ? static_cast<size_t>(info.st_size) + 1
-                                : kStreamChunk;
+                                : std::min(kStreamChunk, held_limit);
     text.reserve(capacity);
     AdviseHugePages(text.data(), text.capacity());
     text.resize(capacity);
     for (;;) {
       if (used == text.size()) {
-        if (text.size() >= max_bytes) {
-          return InvalidInput(
-              name + ": the input is larger than the limit of " +
-              Bytes(max_bytes) + " (half of the memory this process may use)");
-        }
-        text.resize(std::min(max_bytes, text.size() * 2));
+        text.resize(std::min(held_limit, text.size() * 2));
       }
       const ssize_t got = ::read(fd, text.data() + used, text.size() - used);
       if (got < 0) {
@@ -148,7 +146,8 @@ Result<std::string> ReadInputFile(const std::string& path,
                             ": a NUL byte: this is binary data, not a text "
                             "file");
       }
-      if (!regular && limits.max_line_bytes > 0) {
+      // Regular files too: the limit is the same whatever the input is.
+      if (limits.max_line_bytes > 0) {
         const char* const chunk_end = chunk + n;
         for (const char* p = chunk;;) {
           const char* const newline = static_cast<const char*>(
@@ -166,6 +165,11 @@ Result<std::string> ReadInputFile(const std::string& path,
         }
       }
       used += n;
+      if (used > max_bytes) {
+        return InvalidInput(name + ": the input is larger than the limit of " +
+                            Bytes(max_bytes) +
+                            " (half of the memory this process may use)");
+      }
     }
     text.resize(used);
   } catch (const std::bad_alloc&) {

@@ -97,8 +97,9 @@ void FuzzCsvTable(std::string_view data) {
   }
   const Rows rows = Fields(t);
 
-  // Written back: the same header and fields.
-  std::string written = Line(t.header()) + "\n";
+  // Written back: the same header and fields. After a byte-order mark, which
+  // the reader skips: a header that starts with U+FEFF keeps it.
+  std::string written = "\xEF\xBB\xBF" + Line(t.header()) + "\n";
   for (const auto& row : rows) written += Line(row) + "\n";
   Result<CsvTable> again = CsvTable::Parse(written, "again.csv");
   FUZZ_CHECK(again.ok(), "the table written back does not parse: " +
@@ -108,8 +109,8 @@ void FuzzCsvTable(std::string_view data) {
 
   // Each raw row, under the raw header, is the same row.
   for (int64_t r = 0; r < t.num_rows() && r < 64; ++r) {
-    const std::string one =
-        std::string(t.RawHeader()) + "\n" + std::string(t.RawRow(r)) + "\n";
+    const std::string one = "\xEF\xBB\xBF" + std::string(t.RawHeader()) + "\n" +
+                            std::string(t.RawRow(r)) + "\n";
     Result<CsvTable> single = CsvTable::Parse(one, "row.csv");
     FUZZ_CHECK(single.ok(),
                "raw row " + std::to_string(r) +

@@ -30,12 +30,17 @@ const std::string& Folder() {
   return folder;
 }
 
-// Why the content must be refused, or "" when it must be read.
+// Why the content must be refused, or "" when it must be read ("NUL" when
+// that is the only reason).
 std::string Expected(std::string_view content, const InputLimits& limits) {
-  if (content.find('\0') != std::string_view::npos) return "NUL";
+  std::string why;
   if (limits.max_bytes > 0 && content.size() > limits.max_bytes) {
-    return "larger";
+    why = "larger";
   }
+  if (content.find('\0') != std::string_view::npos) {
+    why = why.empty() ? "NUL" : why + ", NUL";
+  }
+  if (!why.empty()) return why;
   if (limits.max_line_bytes > 0) {
     size_t begin = 0;
     for (;;) {
