@@ -2064,13 +2064,10 @@ Result<UserConstraints> ResolveUserConstraints(
           !st.ok()) {
         return st;
       }
-      const double weight = 1.0 / (p.sigma * p.sigma);
-      if (!std::isfinite(p.mean) || !(p.sigma > 0) || !std::isfinite(weight) ||
-          !(weight > 0)) {
+      if (!std::isfinite(p.mean) || !(p.sigma > 0) || !std::isfinite(p.sigma)) {
         return InvalidArgument("prior on " + p.parameter +
                                ": the mean must be finite and sigma a "
-                               "positive number whose weight 1/sigma^2 is "
-                               "finite and positive");
+                               "positive finite number");
       }
       int64_t on_held = 0;
       for (int32_t d : devices) {
@@ -2081,7 +2078,7 @@ Result<UserConstraints> ResolveUserConstraints(
             continue;
           }
           user.prior_mean[key] = p.mean;
-          user.prior_weight[key] = weight;
+          user.prior_weight[key] = 1.0 / (p.sigma * p.sigma);
         }
       }
       if (on_held > 0) {

@@ -146,8 +146,7 @@ Result<std::string> ReadInputFile(const std::string& path,
                             ": a NUL byte: this is binary data, not a text "
                             "file");
       }
-      // Regular files too: the limit is the same whatever the input is.
-      if (limits.max_line_bytes > 0) {
+      if (!regular && limits.max_line_bytes > 0) {
         const char* const chunk_end = chunk + n;
         for (const char* p = chunk;;) {
           const char* const newline = static_cast<const char*>(

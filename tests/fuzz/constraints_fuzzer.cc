@@ -2,18 +2,21 @@
 // parameters of a built-in model: a spec or table is refused naming the spec
 // or file:line:column, or read into holds and priors that keep their
 // promises (a known parameter or every one, a device of the observations or
-// every one, finite values, a positive sigma whose weight 1/sigma² is a
-// finite number).
+// every one, finite values, a positive finite sigma); what they read, the
+// fit's CalibrationOptions::Validate either refuses or can weigh (a finite
+// positive 1/sigma²).
 //
 // Input: byte 0 picks the model; line 1 is a hold spec, line 2 a prior
 // spec, the rest a CSV table read both as a hold and as a prior table.
 #include <cmath>
+#include <cstdlib>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "builtin/builtin_plugins.h"
 #include "fuzz/fuzz_support.h"
+#include "macrocal/calibration.h"
 #include "macrocal/constraints.h"
 #include "macrocal/model_instance.h"
 
@@ -63,11 +66,32 @@ void CheckPrior(const ParameterPrior& p,
   FUZZ_CHECK(!p.parameter.empty(), "a prior without a parameter");
   FUZZ_CHECK(std::isfinite(p.mean), "prior mean not finite");
   FUZZ_CHECK(std::isfinite(p.sigma) && p.sigma > 0, "prior sigma");
-  const double weight = 1.0 / (p.sigma * p.sigma);
-  FUZZ_CHECK(std::isfinite(weight) && weight > 0,
-             "prior sigma " + std::to_string(p.sigma) +
-                 " accepted: its weight 1/sigma^2 is " +
-                 std::to_string(weight));
+}
+
+// What a fit does first with the holds and priors read: validate them. It
+// refuses, with a message, what it could not use: a value or mean beyond
+// ±1e150, a sigma whose weight 1/sigma² is not a finite positive number.
+void CheckValidate(const std::vector<HeldParameter>& holds,
+                   const std::vector<ParameterPrior>& priors) {
+  CalibrationOptions options;
+  options.hold = holds;
+  options.priors = priors;
+  const Status s = options.Validate();
+  if (!s.ok()) {
+    FUZZ_CHECK(!s.message().empty(), "Validate refused without a message");
+    return;
+  }
+  for (const HeldParameter& h : holds) {
+    FUZZ_CHECK(std::isnan(h.value) || std::abs(h.value) <= 1e150,
+               "hold value beyond 1e150 validated");
+  }
+  for (const ParameterPrior& p : priors) {
+    const double weight = 1.0 / (p.sigma * p.sigma);
+    FUZZ_CHECK(std::isfinite(weight) && weight > 0,
+               "prior sigma " + std::to_string(p.sigma) +
+                   " validated: its weight 1/sigma^2 is " +
+                   std::to_string(weight));
+  }
 }
 
 }  // namespace
@@ -83,6 +107,7 @@ void FuzzConstraints(std::string_view data) {
 
   Result<HeldParameter> hold = ParseHoldSpec(hold_spec, params);
   if (hold.ok()) {
+    CheckValidate({*hold}, {});
     CheckTarget(hold->device, hold->parameter, params, false);
     FUZZ_CHECK(std::isnan(hold->value) || std::isfinite(hold->value),
                "hold value infinite");
@@ -96,6 +121,7 @@ void FuzzConstraints(std::string_view data) {
   Result<ParameterPrior> prior = ParsePriorSpec(prior_spec, params);
   if (prior.ok()) {
     CheckPrior(*prior, params, false);
+    CheckValidate({}, {*prior});
   } else {
     FUZZ_CHECK(
         prior.status().message().find(prior_spec) != std::string::npos,
@@ -115,6 +141,7 @@ void FuzzConstraints(std::string_view data) {
       FUZZ_CHECK(std::isnan(h.value) || std::isfinite(h.value),
                  "hold value infinite");
     }
+    CheckValidate(*holds, {});
   } else {
     CheckNamesInput(holds.status(), name, data);
   }
@@ -124,6 +151,7 @@ void FuzzConstraints(std::string_view data) {
     FUZZ_CHECK(static_cast<int64_t>(priors->size()) == table->num_rows(),
                "prior rows lost");
     for (const ParameterPrior& p : *priors) CheckPrior(p, params, true);
+    CheckValidate({}, *priors);
   } else {
     CheckNamesInput(priors.status(), name, data);
   }

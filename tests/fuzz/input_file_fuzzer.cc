@@ -1,7 +1,7 @@
 // ReadInputFile: the bytes of a regular file and of a pipe are read whole
 // and unchanged, or refused for exactly the documented reasons (a NUL byte,
-// a line over max_line_bytes, more than max_bytes) with a message that
-// names the file; both kinds of input behave the same.
+// more than max_bytes, and in a pipe a line over max_line_bytes) with a
+// message that names the file.
 //
 // Input: byte 0 sets max_line_bytes (0: none), byte 1 max_bytes (0: the
 // default); the rest is the file.
@@ -32,7 +32,8 @@ const std::string& Folder() {
 
 // Why the content must be refused, or "" when it must be read ("NUL" when
 // that is the only reason).
-std::string Expected(std::string_view content, const InputLimits& limits) {
+std::string Expected(std::string_view content, const InputLimits& limits,
+                     bool stream) {
   std::string why;
   if (limits.max_bytes > 0 && content.size() > limits.max_bytes) {
     why = "larger";
@@ -41,7 +42,7 @@ std::string Expected(std::string_view content, const InputLimits& limits) {
     why = why.empty() ? "NUL" : why + ", NUL";
   }
   if (!why.empty()) return why;
-  if (limits.max_line_bytes > 0) {
+  if (stream && limits.max_line_bytes > 0) {
     size_t begin = 0;
     for (;;) {
       const size_t end = std::min(content.find('\n', begin), content.size());
@@ -82,7 +83,6 @@ void FuzzInputFile(std::string_view data) {
   limits.max_bytes = static_cast<unsigned char>(data[1]) * 16;
   const std::string_view content = data.substr(2);
   if (content.size() > 32768) return;  // within a pipe's buffer
-  const std::string expected = Expected(content, limits);
 
   // A regular file.
   const std::string path = Folder() + "/input.txt";
@@ -92,7 +92,8 @@ void FuzzInputFile(std::string_view data) {
     std::fwrite(content.data(), 1, content.size(), f);
     std::fclose(f);
   }
-  Check(ReadInputFile(path, limits), content, path, expected, "a file");
+  Check(ReadInputFile(path, limits), content, path,
+        Expected(content, limits, false), "a file");
 
   // A pipe, written whole before it is read.
   int fds[2];
@@ -103,8 +104,8 @@ void FuzzInputFile(std::string_view data) {
   }
   ::close(fds[1]);
   const std::string pipe_path = "/dev/fd/" + std::to_string(fds[0]);
-  Check(ReadInputFile(pipe_path, limits), content, pipe_path, expected,
-        "a pipe");
+  Check(ReadInputFile(pipe_path, limits), content, pipe_path,
+        Expected(content, limits, true), "a pipe");
   ::close(fds[0]);
 }
 

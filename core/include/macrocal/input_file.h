@@ -7,11 +7,15 @@
 // NUL byte — binary data, not text —, a line or a file over the limits, out
 // of memory), never an exception.
 //
-// Limits. A line longer than `max_line_bytes` stops the read as soon as it
-// is seen (an endless stream such as /dev/zero or `yes` fails at once, not
-// when memory runs out); so does an input larger than `max_bytes`, by
-// default half of the memory this process may use (physical memory, or the
-// address-space or data limit when one is set, whichever is smaller).
+// Limits. In a stream (standard input, a pipe, a FIFO, a device) a line
+// longer than `max_line_bytes` stops the read as soon as it is seen (an
+// endless stream such as /dev/zero or `yes` fails at once, not when memory
+// runs out); a regular file, whose size is known before it is read, is read
+// whole and its lines are left to the parser (CsvTable refuses a record
+// over CsvTable::kMaxLineBytes). Any input larger than `max_bytes` is
+// refused, by default half of the memory this process may use (physical
+// memory, or the address-space or data limit when one is set, whichever is
+// smaller).
 #ifndef MACROCAL_INPUT_FILE_H_
 #define MACROCAL_INPUT_FILE_H_
 

@@ -18,20 +18,10 @@ struct ConstraintRow {
   std::vector<double> numbers;
 };
 
-// A standard deviation a prior can use: positive, with a weight 1/sigma²
-// that is a finite positive double (so 1.5e-154 < sigma < 1.3e154).
-bool UsableSigma(double sigma) {
-  const double weight = 1.0 / (sigma * sigma);
-  return sigma > 0 && std::isfinite(weight) && weight > 0;
-}
-constexpr const char* kSigmaRange =
-    "must be positive, with 1/sigma^2 a finite positive number (between "
-    "about 1e-154 and 1e154)";
-
 struct NumberColumn {
   const char* name;
   bool required;          // the column must exist and every field be set
-  bool positive = false;  // a standard deviation (UsableSigma)
+  bool positive = false;  // > 0 (a standard deviation)
 };
 
 std::string ParameterNames(const std::vector<ParameterSpec>& params) {
@@ -124,9 +114,9 @@ Result<std::vector<ConstraintRow>> ReadConstraintRows(
       Result<double> v = ParseFiniteDouble(table.Field(r, c), table.Where(r, c),
                                            numbers[k].name);
       if (!v.ok()) return v.status();
-      if (numbers[k].positive && !UsableSigma(*v)) {
-        return InvalidInput(table.Where(r, c) + ": " + numbers[k].name + " " +
-                            kSigmaRange);
+      if (numbers[k].positive && !(*v > 0)) {
+        return InvalidInput(table.Where(r, c) + ": " + numbers[k].name +
+                            " must be positive");
       }
       row.numbers.push_back(*v);
     }
@@ -183,8 +173,8 @@ Result<ParameterPrior> ParsePriorSpec(
   Result<double> sigma = ParseFiniteDouble(
       std::string_view(spec).substr(comma + 1), "prior " + spec, "sigma");
   if (!sigma.ok()) return sigma.status();
-  if (!UsableSigma(*sigma)) {
-    return InvalidArgument("prior '" + spec + "': sigma " + kSigmaRange);
+  if (!(*sigma > 0)) {
+    return InvalidArgument("prior '" + spec + "': sigma must be positive");
   }
   p.mean = *mean;
   p.sigma = *sigma;
