@@ -268,12 +268,21 @@ Result<ParameterFile> ParseParameterJson(std::string_view text,
   }
   std::vector<std::string> names;
   std::vector<double> defaults;
+  std::unordered_map<std::string, size_t> first_parameter;
   for (const auto& p : j["parameters"]) {
     if (!p.is_object() || !p.contains("name") || !p["name"].is_string() ||
         !p.contains("default") || !p["default"].is_number()) {
       return bad("/parameters: every entry needs a name and a default");
     }
-    names.push_back(p["name"].get<std::string>());
+    const std::string& name = p["name"].get_ref<const std::string&>();
+    // A name twice would give two slots one key in every device's object.
+    if (auto [it, fresh] = first_parameter.emplace(name, names.size());
+        !fresh) {
+      return bad("/parameters/" + std::to_string(names.size()) +
+                 "/name: parameter '" + name + "' is listed twice (also " +
+                 "/parameters/" + std::to_string(it->second) + ")");
+    }
+    names.push_back(name);
     defaults.push_back(p["default"].get<double>());
   }
   file.parameter_names = names;
