@@ -318,6 +318,16 @@ TEST_F(ParameterFileTest, WrongFormatIsRejected) {
   Rejected(WriteJson("array.json", nlohmann::json::array({1, 2})));
 }
 
+// Found by fuzz_parameter_file: two slots of one name shared one key of
+// every device's "parameters" object.
+TEST_F(ParameterFileTest, ParameterListedTwiceIsRejected) {
+  nlohmann::json j = Json();
+  j["parameters"][2]["name"] = j["parameters"][0]["name"];
+  EXPECT_THAT(Rejected(WriteJson("twice.json", j)),
+              HasSubstr("/parameters/2/name: parameter 'tx_bias' is listed "
+                        "twice (also /parameters/0)"));
+}
+
 TEST_F(ParameterFileTest, NonStringFormatIsRejectedNotThrown) {
   nlohmann::json j = Json();
   j["format"] = 1;
