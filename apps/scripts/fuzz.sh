@@ -20,7 +20,11 @@ if ((${#harnesses[@]} == 0)); then
   done
 fi
 launcher=()
-command -v ccache > /dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+if command -v ccache > /dev/null; then
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  # Paths relative to the checkout: another clone hits the same cache.
+  export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$root}
+fi
 mkdir -p "$build"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_CXX_COMPILER=clang++ -DMACROCAL_FUZZ=ON -DMACROCAL_BUILD_TESTS=OFF \

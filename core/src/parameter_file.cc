@@ -5,6 +5,7 @@
 #include <unordered_map>
 
 #include "macrocal/csv_table.h"
+#include "macrocal/device_registry.h"
 #include "macrocal/input_file.h"
 #include "macrocal/number_format.h"
 #include "macrocal/observation_graph.h"
@@ -300,6 +301,11 @@ Result<ParameterFile> ParseParameterJson(std::string_view text,
       return bad(at + ": needs \"id\" and \"parameters\"");
     }
     const std::string& id = dev["id"].get_ref<const std::string&>();
+    // Ids read back as the bytes they were (device_registry.h): JSON can
+    // spell what no input table holds ("", "\u0000", "\n").
+    if (const char* why = InvalidDeviceId(id)) {
+      return bad(at + "/id: device id " + QuotedForMessage(id) + " " + why);
+    }
     if (auto [it, fresh] = first_entry.emplace(id, d); !fresh) {
       return bad(at + "/id: device '" + id +
                  "' is listed twice (also /devices/" +

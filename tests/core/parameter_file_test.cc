@@ -328,6 +328,18 @@ TEST_F(ParameterFileTest, ParameterListedTwiceIsRejected) {
                         "twice (also /parameters/0)"));
 }
 
+// Found by fuzz_parameter_file: JSON can spell ids that no reader accepts
+// ("\u0000r0"); they were read as they were.
+TEST_F(ParameterFileTest, InvalidDeviceIdIsRejected) {
+  for (const std::string& id :
+       {std::string("\0r0", 3), std::string(""), std::string("a\nb")}) {
+    nlohmann::json j = Json();
+    j["devices"][1]["id"] = id;
+    EXPECT_THAT(Rejected(WriteJson("id.json", j)),
+                HasSubstr("/devices/1/id: device id"));
+  }
+}
+
 TEST_F(ParameterFileTest, NonStringFormatIsRejectedNotThrown) {
   nlohmann::json j = Json();
   j["format"] = 1;
