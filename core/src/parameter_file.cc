@@ -5,6 +5,7 @@
 #include <unordered_map>
 
 #include "macrocal/csv_table.h"
+#include "macrocal/device_registry.h"
 #include "macrocal/input_file.h"
 #include "macrocal/number_format.h"
 #include "macrocal/observation_graph.h"
@@ -269,12 +270,21 @@ Result<ParameterFile> ParseParameterJson(std::string_view text,
   }
   std::vector<std::string> names;
   std::vector<double> defaults;
+  std::unordered_map<std::string, size_t> first_parameter;
   for (const auto& p : j["parameters"]) {
     if (!p.is_object() || !p.contains("name") || !p["name"].is_string() ||
         !p.contains("default") || !p["default"].is_number()) {
       return bad("/parameters: every entry needs a name and a default");
     }
-    names.push_back(p["name"].get<std::string>());
+    const std::string& name = p["name"].get_ref<const std::string&>();
+    // A name twice would give two slots one key in every device's object.
+    if (auto [it, fresh] = first_parameter.emplace(name, names.size());
+        !fresh) {
+      return bad("/parameters/" + std::to_string(names.size()) +
+                 "/name: parameter '" + name + "' is listed twice (also " +
+                 "/parameters/" + std::to_string(it->second) + ")");
+    }
+    names.push_back(name);
     defaults.push_back(p["default"].get<double>());
   }
   file.parameter_names = names;
@@ -292,6 +302,11 @@ Result<ParameterFile> ParseParameterJson(std::string_view text,
       return bad(at + ": needs \"id\" and \"parameters\"");
     }
     const std::string& id = dev["id"].get_ref<const std::string&>();
+    // Ids read back as the bytes they were (device_registry.h): JSON can
+    // spell what no input table holds ("", "\u0000", "\n").
+    if (const char* why = InvalidDeviceId(id)) {
+      return bad(at + "/id: device id " + QuotedForMessage(id) + " " + why);
+    }
     if (auto [it, fresh] = first_entry.emplace(id, d); !fresh) {
       return bad(at + "/id: device '" + id +
                  "' is listed twice (also /devices/" +

@@ -318,6 +318,28 @@ TEST_F(ParameterFileTest, WrongFormatIsRejected) {
   Rejected(WriteJson("array.json", nlohmann::json::array({1, 2})));
 }
 
+// Found by fuzz_parameter_file: two slots of one name shared one key of
+// every device's "parameters" object.
+TEST_F(ParameterFileTest, ParameterListedTwiceIsRejected) {
+  nlohmann::json j = Json();
+  j["parameters"][2]["name"] = j["parameters"][0]["name"];
+  EXPECT_THAT(Rejected(WriteJson("twice.json", j)),
+              HasSubstr("/parameters/2/name: parameter 'tx_bias' is listed "
+                        "twice (also /parameters/0)"));
+}
+
+// Found by fuzz_parameter_file: JSON can spell ids that no reader accepts
+// ("\u0000r0"); they were read as they were.
+TEST_F(ParameterFileTest, InvalidDeviceIdIsRejected) {
+  for (const std::string& id :
+       {std::string("\0r0", 3), std::string(""), std::string("a\nb")}) {
+    nlohmann::json j = Json();
+    j["devices"][1]["id"] = id;
+    EXPECT_THAT(Rejected(WriteJson("id.json", j)),
+                HasSubstr("/devices/1/id: device id"));
+  }
+}
+
 TEST_F(ParameterFileTest, NonStringFormatIsRejectedNotThrown) {
   nlohmann::json j = Json();
   j["format"] = 1;
