@@ -14,7 +14,7 @@ namespace {
 
 struct CompareArgs {
   const Registry* registry = nullptr;
-  std::string model = "tof";
+  std::string model;  // empty: the registry's default model
   PluginFlags model_flags;
   std::string aggregate = "none";
   std::vector<std::string> methods;
@@ -106,6 +106,7 @@ int RunCompare(const CompareArgs& args) {
 void AddCompareCommand(CLI::App& app, const CommandLine& line, Action* run) {
   auto args = std::make_shared<CompareArgs>();
   args->registry = line.registry;
+  args->model = line.registry->default_model();
   CLI::App* cmd = app.add_subcommand(
       "compare",
       "the methods side by side: error on the data fitted and on held-out "
@@ -145,7 +146,8 @@ void AddCompareCommand(CLI::App& app, const CommandLine& line, Action* run) {
   cmd->add_option("--format", args->format, "text or json")
       ->capture_default_str();
   // The model's own flags last: the command's flags keep their names.
-  args->model = ModelNamed(line.argc, line.argv, "tof");
+  args->model =
+      ModelNamed(line.argc, line.argv, line.registry->default_model());
   if (const ModelPlugin* plugin = line.registry->FindModel(args->model)) {
     args->model_flags.Add(cmd, plugin->options, "model " + plugin->name);
   } else {

@@ -14,7 +14,7 @@ namespace {
 
 struct FaultsArgs {
   const Registry* registry = nullptr;
-  std::string model = "tof";
+  std::string model;  // empty: the registry's default model
   PluginFlags model_flags;
   std::string input;
   std::string output = "-";
@@ -69,6 +69,7 @@ int RunFaults(const FaultsArgs& args) {
 void AddFaultsCommand(CLI::App& app, const CommandLine& line, Action* run) {
   auto args = std::make_shared<FaultsArgs>();
   args->registry = line.registry;
+  args->model = line.registry->default_model();
   CLI::App* cmd = app.add_subcommand(
       "faults",
       "flag misbehaving devices and readings from the residuals of the joint "
@@ -89,7 +90,8 @@ void AddFaultsCommand(CLI::App& app, const CommandLine& line, Action* run) {
   cmd->add_option("--max-rounds", args->max_rounds, "exclusions at most")
       ->capture_default_str();
   args->constraints.Add(cmd);
-  args->model = ModelNamed(line.argc, line.argv, "tof");
+  args->model =
+      ModelNamed(line.argc, line.argv, line.registry->default_model());
   if (const ModelPlugin* plugin = line.registry->FindModel(args->model)) {
     args->model_flags.Add(cmd, plugin->options, "model " + plugin->name);
   } else {

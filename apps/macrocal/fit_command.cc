@@ -16,7 +16,7 @@ namespace {
 
 struct FitArgs {
   const Registry* registry = nullptr;
-  std::string model = "tof";
+  std::string model;  // empty: the registry's default model
   PluginFlags model_flags;
   std::string method;
   std::string gauge = "sum-to-zero";
@@ -132,6 +132,7 @@ int RunFit(const FitArgs& args) {
 void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run) {
   auto args = std::make_shared<FitArgs>();
   args->registry = line.registry;
+  args->model = line.registry->default_model();
   CLI::App* cmd = app.add_subcommand(
       "fit", "estimate every device's calibration parameters");
   cmd->add_option("--model", args->model,
@@ -172,7 +173,8 @@ void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run) {
       ->capture_default_str();
   args->constraints.Add(cmd);
   // The model's own flags last: the command's flags keep their names.
-  args->model = ModelNamed(line.argc, line.argv, "tof");
+  args->model =
+      ModelNamed(line.argc, line.argv, line.registry->default_model());
   if (const ModelPlugin* plugin = line.registry->FindModel(args->model)) {
     args->model_flags.Add(cmd, plugin->options, "model " + plugin->name);
   } else {

@@ -1,13 +1,12 @@
 #include "macrocal/fit_report.h"
 
-#include "macrocal/observation_graph.h"
-
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <sstream>
 
 #include "macrocal/number_format.h"
+#include "macrocal/observation_graph.h"
 
 namespace macrocal {
 namespace {
@@ -70,8 +69,9 @@ std::string ReportValue(double v, double sigma) {
   if (v != 0 && std::isfinite(v)) {
     const int magnitude = static_cast<int>(std::floor(std::log10(std::abs(v))));
     const int needed =
-        sigma > 0 ? magnitude - static_cast<int>(std::floor(std::log10(sigma))) + 2
-                  : magnitude + 4;
+        sigma > 0
+            ? magnitude - static_cast<int>(std::floor(std::log10(sigma))) + 2
+            : magnitude + 4;
     digits = std::clamp(needed, 6, 15);
   }
   return FormatSignificant(v, digits);
@@ -127,8 +127,7 @@ std::string FitReportText(const FitOutcome& fit) {
     out << fit.data.size() << " readings of " << fit.events.events
         << " events, " << devices.size() << " " << kind << "s";
   } else {
-    out << fit.data.size() << " observations, " << devices.size()
-        << " devices";
+    out << fit.data.size() << " observations, " << devices.size() << " devices";
   }
   out << "\n";
   for (const std::string& stage : r.stages) out << "  stage: " << stage << "\n";

@@ -84,6 +84,7 @@ Status Registry::Add(ModelPlugin plugin) {
     }
   }
   std::string name = plugin.name;
+  if (default_model_.empty()) default_model_ = name;
   models_.emplace(std::move(name), std::move(plugin));
   return Status::Ok();
 }

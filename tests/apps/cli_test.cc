@@ -314,7 +314,8 @@ TEST_F(CliTest, UncertaintyIsReportedInEveryFormat) {
   EXPECT_FALSE(q["devices"][0]["parameters"]["rx_gain"].contains("sigma"));
   const RunResult bad = Run("fit --uncertainty maybe " + obs);
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.err.find("choose auto, on or off"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("choose auto, on or off"), std::string::npos)
+      << bad.err;
 }
 
 TEST_F(CliTest, HoldsPriorsAndAnchors) {

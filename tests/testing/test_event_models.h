@@ -46,14 +46,14 @@ class LinearSensorModel : public EventModel {
     rows->offset.assign(obs.size(), 0.0);
     for (int64_t i = 0; i < obs.size(); ++i) {
       rows->coefficients[2 * i] = 1.0;
-      rows->coefficients[2 * i + 1] =
-          obs.value[i].ToDouble();
+      rows->coefficients[2 * i + 1] = obs.value[i].ToDouble();
     }
     return Status::Ok();
   }
   std::string unit() const override { return "u"; }
   // Mean gain 1 and mean offset 0 over the component.
-  void NormalizeGauge(const DeviceRegistry&, const std::vector<int32_t>& devices,
+  void NormalizeGauge(const DeviceRegistry&,
+                      const std::vector<int32_t>& devices,
                       ParameterValues* values) const override {
     double gain = 0, offset = 0;
     for (int32_t d : devices) gain += values->value(d, 1);

@@ -24,7 +24,7 @@
 namespace macrocal {
 
 struct CompareRequest {
-  std::string model = "tof";
+  std::string model;  // empty: the registry's default model
   nlohmann::json model_options = nlohmann::json::object();
   std::string input;
   std::vector<Method> methods;     // empty: every method of the model

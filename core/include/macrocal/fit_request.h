@@ -27,7 +27,7 @@
 namespace macrocal {
 
 struct FitRequest {
-  std::string model = "tof";
+  std::string model;  // empty: the registry's default model
   nlohmann::json model_options = nlohmann::json::object();
   std::string input;
   // Method (empty method list: the model's default), gauge, reference,

@@ -99,11 +99,15 @@ class Registry {
   Result<const ModelPlugin*> Model(const std::string& name) const;
   Result<const SimulatorPlugin*> Simulator(const std::string& layout) const;
 
-  std::vector<const ModelPlugin*> models() const;          // by name
+  std::vector<const ModelPlugin*> models() const;  // by name
+  // The model commands use when none is named: the first registered
+  // (empty when there is none).
+  const std::string& default_model() const { return default_model_; }
   std::vector<const SimulatorPlugin*> simulators() const;  // by layout
 
  private:
   std::map<std::string, ModelPlugin> models_;
+  std::string default_model_;
   std::map<std::string, SimulatorPlugin> simulators_;
 };
 

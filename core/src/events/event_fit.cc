@@ -87,9 +87,8 @@ void CountReadings(const EventObservations& obs,
 ExactNumber RoundedToPrecisionOf(const ExactNumber& sum, double correction) {
   if (correction == 0) return sum;
   const double ulp = std::abs(correction) * 2.2e-16;
-  const int digits = std::clamp(
-      static_cast<int>(std::floor(-std::log10(ulp))), 0,
-      ExactNumber::kFractionDigits);
+  const int digits = std::clamp(static_cast<int>(std::floor(-std::log10(ulp))),
+                                0, ExactNumber::kFractionDigits);
   int64_t unit = 1;
   for (int k = digits; k < ExactNumber::kFractionDigits; ++k) unit *= 10;
   ExactNumber out = sum;

@@ -119,8 +119,10 @@ void AbsoluteTable(const CompareOutcome& c, bool truth,
 
 Result<CompareOutcome> Compare(const Registry& registry,
                                const CompareRequest& request) {
+  const std::string& model_name =
+      request.model.empty() ? registry.default_model() : request.model;
   Result<ModelInstance> model =
-      CreateModel(registry, request.model, request.model_options);
+      CreateModel(registry, model_name, request.model_options);
   if (!model.ok()) return model.status();
   if (request.folds == 1 || request.folds < 0) {
     return InvalidArgument(
@@ -194,12 +196,11 @@ Result<CompareOutcome> Compare(const Registry& registry,
   if (request.aggregate != Aggregation::kNone) {
     return InvalidArgument(
         "aggregating repeated measurements is for pair models; model '" +
-        request.model + "' reads events");
+        model_name + "' reads events");
   }
   Result<nlohmann::json> filled = model->event->OptionsFromData(data->events);
   if (!filled.ok()) return filled.status();
-  Result<ModelInstance> complete =
-      CreateModel(registry, request.model, *filled);
+  Result<ModelInstance> complete = CreateModel(registry, model_name, *filled);
   if (!complete.ok()) return complete.status();
   out.model_options = complete->model_options();
   out.observations = data->size();

@@ -8,8 +8,10 @@
 namespace macrocal {
 
 Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
+  const std::string& model_name =
+      request.model.empty() ? registry.default_model() : request.model;
   Result<ModelInstance> model =
-      CreateModel(registry, request.model, request.model_options);
+      CreateModel(registry, model_name, request.model_options);
   if (!model.ok()) return model.status();
   CalibrationOptions options = request.calibration;
   if (!request.method_given) options.method = model->plugin->methods.front();
@@ -28,7 +30,7 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
     // Complete the options from the data and re-create the model.
     Result<nlohmann::json> filled = model->event->OptionsFromData(data->events);
     if (!filled.ok()) return filled.status();
-    Result<ModelInstance> refit = CreateModel(registry, request.model, *filled);
+    Result<ModelInstance> refit = CreateModel(registry, model_name, *filled);
     if (!refit.ok()) return refit.status();
     model = std::move(refit);
   }
@@ -37,7 +39,7 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
     if (model->kind() != ObservationKind::kPairs) {
       return InvalidArgument(
           "aggregating repeated measurements is for pair models; model '" +
-          request.model + "' reads events");
+          model_name + "' reads events");
     }
     AggregatedObservations grouped =
         AggregateRepeatedObservations(data->pairs, request.aggregate);
