@@ -155,11 +155,11 @@ std::string TrueClocksJson(const ClockSimulation& sim) {
          {"position", sim.position[i]},
          {"offset_at_local_zero_ns", sim.offset_ns[i]},
          {"parameters",
-          {{"offset", {{"value", offset}, {"unit", "ns"}, {"status", "true"}}},
+          {{"offset", {{"value", offset}, {"unit", "ns"}, {"status", "estimated"}}},
            {"skew",
             {{"value", sim.skew_ppm[i]},
              {"unit", "ppm"},
-             {"status", "true"}}}}}});
+             {"status", "estimated"}}}}}});
   }
   ordered_json centre_json = ordered_json::object();
   for (const auto& [clock, centre] : centres) centre_json[clock] = centre;

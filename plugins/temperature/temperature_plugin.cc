@@ -114,6 +114,13 @@ std::vector<OptionSpec> SimulatorOptions() {
        d.missing,
        "probability that a reading is missing",
        {},
+       false},
+      {"movers",
+       Type::kInteger,
+       d.movers,
+       "sensors per group that move to the next site halfway through (they "
+       "link the sites)",
+       {},
        false}};
 }
 
@@ -133,6 +140,7 @@ Result<Simulated> Run(const nlohmann::json& j) {
   o.gain_sd = j.at("gain_sd").get<double>();
   o.noise = j.at("noise").get<double>();
   o.missing = j.at("missing").get<double>();
+  o.movers = j.at("movers").get<int>();
   Result<TemperatureSimulation> sim = SimulateTemperature(o);
   if (!sim.ok()) return sim.status();
   Simulated out;

@@ -2,10 +2,12 @@
 
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <random>
 
 #include "macrocal/number_format.h"
+#include "temperature/temperature_model.h"
 
 namespace macrocal::temperature {
 namespace {
@@ -24,6 +26,19 @@ ExactNumber Exact4(const std::string& text) {
   return n.ok() ? *n : ExactNumber{};
 }
 
+// The group sensor i reads at instant e: its own, or the next one from
+// the middle instant on for the last `movers` sensors of a group.
+int GroupAt(const std::vector<int>& group, int i, int e,
+            const TemperatureSimulationOptions& o) {
+  const int g = group[i];
+  if (o.movers == 0 || g + 1 >= o.groups || e < o.events / 2) return g;
+  int later = 0;  // sensors of g after i
+  for (size_t k = static_cast<size_t>(i) + 1; k < group.size(); ++k) {
+    later += group[k] == g;
+  }
+  return later < o.movers ? g + 1 : g;
+}
+
 }  // namespace
 
 Result<TemperatureSimulation> SimulateTemperature(
@@ -33,6 +48,11 @@ Result<TemperatureSimulation> SimulateTemperature(
     return InvalidArgument(
         "simulate temperature: need at least 2 sensors per group, 1 group "
         "and 2 events");
+  }
+  if (o.movers < 0 || (o.groups > 1 && o.movers >= o.sensors / o.groups)) {
+    return InvalidArgument(
+        "simulate temperature: movers must be >= 0 and leave every group a "
+        "sensor that stays");
   }
   if (!(o.duration > 0) || !(o.period > 0) || !(o.offset_sd >= 0) ||
       !(o.gain_sd >= 0) || !(o.noise >= 0) || !(o.missing >= 0) ||
@@ -74,7 +94,7 @@ Result<TemperatureSimulation> SimulateTemperature(
           std::to_string(e));
       const ExactNumber truth = Exact4(Text4(x));
       for (int i = 0; i < o.sensors; ++i) {
-        if (sim.group[i] != g) continue;
+        if (GroupAt(sim.group, i, e, o) != g) continue;
         const double reading =
             (x - sim.offset[i]) / sim.gain[i] + o.noise * normal(rng);
         if (o.missing > 0 && uniform(rng) < o.missing) continue;
@@ -102,19 +122,47 @@ std::string SimulationToCsv(const TemperatureSimulation& sim) {
 }
 
 std::string TrueSensorsJson(const TemperatureSimulation& sim) {
-  nlohmann::ordered_json sensors = nlohmann::ordered_json::array();
-  for (size_t i = 0; i < sim.offset.size(); ++i) {
-    sensors.push_back(
-        {{"sensor", sim.readings.devices.name(static_cast<int32_t>(i))},
-         {"offset", sim.offset[i]},
-         {"gain", sim.gain[i]},
-         {"group", sim.group[i]}});
+  using nlohmann::ordered_json;
+  // The model's terms: calibrated = centre + offset + gain·(value −
+  // centre), with the centre a fit would take from these readings.
+  nlohmann::json options = nlohmann::json::object();
+  Result<std::unique_ptr<EventModel>> model =
+      TemperatureModel::Create(nlohmann::json::object());
+  if (model.ok()) {
+    Result<nlohmann::json> filled = (*model)->OptionsFromData(sim.readings);
+    if (filled.ok()) options = *filled;
   }
-  nlohmann::ordered_json j = {
-      {"model", "temperature"},
-      {"convention", "truth = offset + gain * reading (offset at reading 0)"},
+  const double centre =
+      options.contains("centre") ? options["centre"].get<double>() : 0.0;
+  ordered_json devices = ordered_json::array();
+  for (size_t i = 0; i < sim.offset.size(); ++i) {
+    const double offset = sim.offset[i] + (sim.gain[i] - 1) * centre;
+    devices.push_back(
+        {{"id", sim.readings.devices.name(static_cast<int32_t>(i))},
+         {"group", sim.group[i]},
+         {"offset_at_reading_zero", sim.offset[i]},
+         {"parameters",
+          {{"offset",
+            {{"value", offset}, {"unit", "°C"}, {"status", "estimated"}}},
+           {"gain",
+            {{"value", sim.gain[i]},
+             {"unit", "1"},
+             {"status", "estimated"}}}}}});
+  }
+  ordered_json j = {
+      {"format", "macrocal-parameters"},
+      {"version", 1},
+      {"model", {{"name", "temperature"}, {"options", options}}},
+      {"method", "truth"},
+      {"convention",
+       "calibrated = centre + offset + gain*(value - centre); true "
+       "temperature"},
       {"seed", sim.options.seed},
-      {"sensors", sensors}};
+      {"parameters",
+       ordered_json::array(
+           {{{"name", "offset"}, {"unit", "°C"}, {"default", 0.0}},
+            {{"name", "gain"}, {"unit", "1"}, {"default", 1.0}}})},
+      {"devices", std::move(devices)}};
   return j.dump(2) + "\n";
 }
 

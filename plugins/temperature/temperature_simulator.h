@@ -11,7 +11,10 @@
 // ≤ 0.05 is drawn again): it reads (x − offset_i) / gain_i + noise·N(0, 1),
 // written to 4 decimals; each reading is missing with probability
 // `missing`. Groups share no event, so each is a connected component of
-// its own.
+// its own, unless `movers` > 0: then the last `movers` sensors of every
+// group but the last move to the next group's site halfway through the
+// instants (from instant E/2 on they read that group's stimulus), and link
+// the two sites into one component.
 #ifndef MACROCAL_PLUGINS_TEMPERATURE_TEMPERATURE_SIMULATOR_H_
 #define MACROCAL_PLUGINS_TEMPERATURE_TEMPERATURE_SIMULATOR_H_
 
@@ -38,6 +41,7 @@ struct TemperatureSimulationOptions {
   double gain_sd = 0.05;
   double noise = 0.05;  // °C
   double missing = 0;   // probability a reading is missing
+  int movers = 0;       // sensors per group that move to the next site
   uint64_t seed = 1;
 };
 
@@ -45,7 +49,7 @@ struct TemperatureSimulation {
   EventObservations readings;  // with truth and order (the time, s)
   std::vector<double> offset;  // true: truth = offset + gain · reading
   std::vector<double> gain;
-  std::vector<int> group;
+  std::vector<int> group;  // at the first instant
   TemperatureSimulationOptions options;
 };
 
@@ -55,7 +59,9 @@ Result<TemperatureSimulation> SimulateTemperature(
 // event,sensor,value,truth,time (values and truths to 4 decimals, times in
 // whole seconds).
 std::string SimulationToCsv(const TemperatureSimulation& simulation);
-// The true parameters as JSON: per sensor offset, gain and group.
+// The true parameters in the parameter-file schema (the model's offset at
+// its centre, the median reading, and gain), with each sensor's first
+// group.
 std::string TrueSensorsJson(const TemperatureSimulation& simulation);
 
 }  // namespace macrocal::temperature

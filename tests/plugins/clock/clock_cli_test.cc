@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -193,6 +194,34 @@ TEST_F(ClockCli, HoldsAndPriorsReachClocksThroughTheCore) {
   CliRun a = Cli("fit --model clock --aggregate median " + csv, dir_.string());
   EXPECT_EQ(a.code, 2);
   EXPECT_NE(a.err.find("reads events"), std::string::npos) << a.err;
+}
+
+TEST_F(ClockCli, TheSimulatorsTruthAppliedGivesTheTrueTimes) {
+  // The truth is a parameter file like a fit's: applied to the receptions
+  // it gives every reception's true time, up to the jitter.
+  const std::string csv = Path("clk.csv"), truth = Path("truth.json");
+  ASSERT_EQ(Cli("simulate clock --seed 2 --clocks 6 --broadcasters 1 "
+                "--events 10 --jitter 10 -o " +
+                    csv + " --truth-params " + truth,
+                dir_.string())
+                .code,
+            0);
+  CliRun a = Cli("apply --params " + truth + " -o " + Path("t.csv") + " " + csv,
+                 dir_.string());
+  ASSERT_EQ(a.code, 0) << a.err;
+  std::istringstream lines(Slurp(Path("t.csv")));
+  std::string line;
+  std::getline(lines, line);
+  ASSERT_EQ(line, "event,receiver,time,truth,calibrated");
+  int rows = 0;
+  while (std::getline(lines, line)) {
+    const size_t c = line.rfind(','), b = line.rfind(',', c - 1);
+    const long double truth_ns = std::stold(line.substr(b + 1, c - b - 1));
+    const long double calibrated = std::stold(line.substr(c + 1));
+    EXPECT_LT(std::abs(static_cast<double>(calibrated - truth_ns)), 60) << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 60);
 }
 
 TEST_F(ClockCli, BadInputNamesFileLineColumnAndExitsTwo) {

@@ -91,8 +91,9 @@ double SpreadWithinEvents(
 TEST_F(TemperatureCli, SimulateFitApplyCompare) {
   const std::string csv = Simulated();
   const auto truth = nlohmann::json::parse(Read(Path("truth.json")));
-  EXPECT_EQ(truth["model"], "temperature");
-  EXPECT_EQ(truth["sensors"].size(), 6u);
+  EXPECT_EQ(truth["model"]["name"], "temperature");
+  EXPECT_EQ(truth["devices"].size(), 6u);
+  EXPECT_EQ(truth["format"], "macrocal-parameters");
   EXPECT_EQ(Read(csv).substr(0, 31), "event,sensor,value,truth,time\ne");
 
   const RunResult f =

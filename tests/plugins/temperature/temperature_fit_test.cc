@@ -541,6 +541,20 @@ TEST(TemperatureFit, NegativeGainGetsANote) {
   EXPECT_THAT(notes, HasSubstr("is not positive"));
 }
 
+TEST(TemperatureFit, SensorsThatMoveBetweenSitesLinkThemIntoOneComponent) {
+  TemperatureSimulationOptions o = Small(8);
+  o.sensors = 8;
+  o.groups = 2;
+  o.movers = 1;
+  const TemperatureSimulation sim = Simulate(o);
+  const auto model = MakeModel(sim.readings);
+  const EventFitResult fit = FitOrDie(*model, sim.readings, {});
+  ASSERT_EQ(fit.calibration.gauge.size(), 1u);
+  EXPECT_EQ(fit.calibration.gauge[0].num_devices, 8);
+  // Calibrated readings of one instant agree across the moved sensor too.
+  EXPECT_LT(fit.calibration.statistics.rms_residual, 2 * o.noise);
+}
+
 TEST(TemperatureFit, SeparateGroupsAreSeparateComponents) {
   TemperatureSimulationOptions o = Small(8);
   o.sensors = 8;
