@@ -2,7 +2,7 @@
 
 namespace macrocal::cli {
 
-void ConstraintFlags::Add(CLI::App* app) {
+void ConstraintFlags::Add(CLI::App* app, bool estimates) {
   app->add_option("--hold", sources.hold_specs,
                   "hold DEVICE[:PARAMETER][=VALUE] fixed (DEVICE '*' = all "
                   "devices; default value: the parameter's default); "
@@ -14,6 +14,13 @@ void ConstraintFlags::Add(CLI::App* app) {
   app->add_option("--anchors", sources.anchors,
                   "parameter file (JSON from fit): hold every device of it "
                   "that is in the observations at its values");
+  if (estimates) AddEstimateFlags(app);
+  app->add_flag("--sigma-from-weights", sigma_from_weights,
+                "the weights are inverse variances: do not rescale the "
+                "covariance by chi2/dof (faults: sigma = 1 a priori)");
+}
+
+void ConstraintFlags::AddEstimateFlags(CLI::App* app) {
   app->add_option("--prior", sources.prior_specs,
                   "Gaussian prior DEVICE:PARAMETER=MEAN,SIGMA (DEVICE '*' = "
                   "all devices); repeatable")
@@ -25,9 +32,6 @@ void ConstraintFlags::Add(CLI::App* app) {
                   "standard errors: auto (unless the problem is very large), "
                   "on or off")
       ->capture_default_str();
-  app->add_flag("--sigma-from-weights", sigma_from_weights,
-                "the weights are inverse variances: do not rescale the "
-                "covariance by chi2/dof");
 }
 
 Status ConstraintFlags::Apply(CalibrationOptions* options) const {

@@ -27,7 +27,10 @@ struct ConstraintFlags {
   std::string uncertainty = "auto";
   bool sigma_from_weights = false;
 
-  void Add(CLI::App* app);
+  // `estimates`: also the flags of estimation only (priors, the
+  // uncertainty mode); fault detection takes neither.
+  void Add(CLI::App* app, bool estimates = true);
+  void AddEstimateFlags(CLI::App* app);
   // The uncertainty settings into `options`.
   Status Apply(CalibrationOptions* options) const;
 };

@@ -89,7 +89,7 @@ void AddFaultsCommand(CLI::App& app, const CommandLine& line, Action* run) {
       ->capture_default_str();
   cmd->add_option("--max-rounds", args->max_rounds, "exclusions at most")
       ->capture_default_str();
-  args->constraints.Add(cmd);
+  args->constraints.Add(cmd, /*estimates=*/false);
   args->model =
       ModelNamed(line.argc, line.argv, line.registry->default_model());
   if (const ModelPlugin* plugin = line.registry->FindModel(args->model)) {

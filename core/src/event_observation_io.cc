@@ -88,6 +88,7 @@ Result<EventObservations> ReadEventObservations(
                         ": no observations (the file has a header only)");
   }
   EventObservations obs;
+  std::vector<double>& corrections = obs.correction;
   const int64_t n = table.num_rows();
   obs.event.reserve(n);
   obs.device.reserve(n);
@@ -137,6 +138,7 @@ Result<EventObservations> ReadEventObservations(
       Result<ExactNumber> correction = ParseExactNumber(
           correction_text, table.Where(row, c_correction), columns.correction);
       if (!correction.ok()) return correction.status();
+      corrections.push_back(correction->ToDouble());
       if (!Subtract(*raw, *correction, &value)) {
         return InvalidInput(table.Where(row, c_correction) + ": " +
                             columns.value + " " + QuotedForMessage(text) +

@@ -21,6 +21,7 @@ EventObservations EventObservations::SubsetOfEvents(
     if (has_truth()) out.truth.push_back(truth[i]);
     if (!weight.empty()) out.weight.push_back(weight[i]);
     if (!order.empty()) out.order.push_back(order[i]);
+    if (!correction.empty()) out.correction.push_back(correction[i]);
     out.input_row.push_back(input_row[i]);
   }
   return out;

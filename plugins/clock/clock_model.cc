@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
+#include "macrocal/event_fit.h"
 #include "macrocal/number_format.h"
 
 namespace macrocal::clock {
@@ -222,6 +224,46 @@ void ClockModel::NormalizeGauge(const DeviceRegistry& registry,
   }
   mean_correction /= count;
   for (int32_t d : use) values->value(d, kOffset) -= mean_correction;
+}
+
+std::vector<std::string> ClockModel::PlausibilityNotes(
+    const EventObservations& obs, const ParameterValues& values) const {
+  if (obs.correction.empty()) return {};
+  const std::vector<std::optional<ExactNumber>> t =
+      CalibrateReadings(*this, obs, values);
+  double srd = 0, sdd = 0, srr = 0;
+  int64_t used = 0;
+  for (const std::vector<int64_t>& event : obs.ByEvent()) {
+    std::vector<int64_t> ok;
+    for (int64_t i : event) {
+      if (t[i]) ok.push_back(i);
+    }
+    if (ok.size() < 2) continue;
+    double mean_t = 0, mean_d = 0;
+    for (int64_t i : ok) {
+      mean_t += t[i]->Minus(*t[ok[0]]) / static_cast<double>(ok.size());
+      mean_d += obs.correction[i] / static_cast<double>(ok.size());
+    }
+    for (int64_t i : ok) {
+      const double r = t[i]->Minus(*t[ok[0]]) - mean_t;
+      const double d = obs.correction[i] - mean_d;
+      srd += r * d;
+      sdd += d * d;
+      srr += r * r;
+      ++used;
+    }
+  }
+  if (!(sdd > 0) || !(srr > 0)) return {};
+  const double slope = srd / sdd;
+  const double r2 = srd * srd / (sdd * srr);
+  if (slope > -0.5 || r2 < 0.5) return {};
+  return {"the residuals follow the " + options_.delay_column +
+          " subtracted from the times (slope " + FormatSignificant(slope, 3) +
+          ", R^2 " + FormatSignificant(r2, 3) + " over " +
+          std::to_string(used) +
+          " readings, against each event's delays about their mean): the "
+          "times may already have the delays removed; fit again with the "
+          "clock option delay_column set to none"};
 }
 
 ReportSection ClockModel::Report(const DeviceRegistry& devices,

@@ -79,6 +79,12 @@ class ClockModel : public EventModel {
   void NormalizeGauge(const DeviceRegistry& registry,
                       const std::vector<int32_t>& devices,
                       ParameterValues* values) const override;
+  // When a delay was subtracted and the residuals follow it (slope near −1
+  // against each event's delays about their mean): the times may already
+  // have had the delays removed.
+  std::vector<std::string> PlausibilityNotes(
+      const EventObservations& observations,
+      const ParameterValues& values) const override;
   ReportSection Report(const DeviceRegistry& devices,
                        const ParameterValues& values) const override;
 

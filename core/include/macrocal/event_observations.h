@@ -34,6 +34,9 @@ struct EventObservations {
   std::vector<ExactNumber> truth;  // the event's true value, or empty
   std::vector<double> weight;      // empty when every weight is 1
   std::vector<double> order;       // empty when there is no order column
+  // What the reader subtracted from each reading (a clock's propagation
+  // delay, as a double), for plausibility checks; empty when nothing was.
+  std::vector<double> correction;
   std::vector<int64_t> input_row;  // row of the input table, for messages
 
   int64_t size() const { return static_cast<int64_t>(event.size()); }

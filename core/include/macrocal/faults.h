@@ -105,7 +105,11 @@ struct FaultRound {
   // What this round excluded: a reading (line) or a device role; empty in
   // the last round.
   std::string excluded;
-  double statistic = 0;  // |w| of the reading, or the device's Σ w²
+  // The same as data: the input lines excluded, and the device (stuck) or
+  // the event (two readings) they belong to, when the round excluded one.
+  std::vector<int64_t> lines;
+  std::string device, event;
+  double statistic = 0;  // |w| of the reading; NaN for a stuck device
   double p_value = 1;
 };
 

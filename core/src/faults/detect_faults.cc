@@ -105,6 +105,15 @@ Result<FaultReport> DetectFaults(const Registry& registry,
     if (!next.ok()) continue;
     FaultRound fr;
     fr.global = tests.global;
+    fr.device = data.devices().name(d);
+    fr.statistic = kNan;  // excluded on its readings alone, before any test
+    fr.p_value = kNan;
+    for (int64_t i = 0; i < data.size(); ++i) {
+      if (trial[i] && !excluded[i]) {
+        at_exclusion[i] = MakeReadingTest(data, i, *round, tests);
+        fr.lines.push_back(at_exclusion[i].line);
+      }
+    }
     fr.excluded = RoleName(model, 0) + " " + data.devices().name(d) +
                   " (stuck: its readings do not change while the events it "
                   "saw do)";
@@ -161,6 +170,8 @@ Result<FaultReport> DetectFaults(const Registry& registry,
       }
       if (partners.size() == 1) {
         trial[partners[0]] = 1;
+        fr.event = data.events.event_ids[data.events.event[worst]];
+        fr.lines.push_back(data.table.LineNumber(data.input_row(partners[0])));
         fr.excluded =
             "event " + data.events.event_ids[data.events.event[worst]] +
             " (lines " + fr.excluded.substr(5) + ", " +
@@ -173,6 +184,7 @@ Result<FaultReport> DetectFaults(const Registry& registry,
     }
     fr.statistic = std::abs(tests.w[worst]);
     fr.p_value = faults_internal::NormalTwoSidedTail(tests.w[worst]);
+    fr.lines = {data.table.LineNumber(data.input_row(worst))};
     Result<RoundResiduals> next = FitRound(model, data, trial, options_used);
     if (!next.ok()) {
       report.notes.push_back("excluding " + fr.excluded +
@@ -221,7 +233,9 @@ Result<FaultReport> DetectFaults(const Registry& registry,
       // Its test as when excluded; its residual against the final fit,
       // which it no longer pulls.
       ReadingTest t = at_exclusion[i];
-      t.residual = round->predicted[i];
+      // (A device excluded whole has no parameters in the final fit: its
+      // readings keep their residual from the round that excluded them.)
+      if (std::isfinite(round->predicted[i])) t.residual = round->predicted[i];
       report.flagged_observations.push_back(t);
     } else if (std::isfinite(round->residual[i]) && !tests.testable[i]) {
       report.untestable.push_back(MakeReadingTest(data, i, *round, tests));
@@ -282,7 +296,20 @@ Result<FaultReport> DetectFaults(const Registry& registry,
       t.statistic = kNan;
       t.readings = dropped;
       t.p_value = kNan;
-      t.effect = dropped > 0 ? sum_r / static_cast<double>(dropped) : 0;
+      // Its readings against the final fit, when its parameters are still
+      // known there (they are not once every reading is excluded).
+      int64_t finite = 0;
+      for (int64_t i : role.readings) {
+        finite += excluded[i] && std::isfinite(round->predicted[i]);
+      }
+      t.effect = finite > 0 ? sum_r / static_cast<double>(finite) : kNan;
+      if (finite == 0 && dropped > 0) {  // its residuals when excluded
+        double sum = 0;
+        for (int64_t i : role.readings) {
+          if (excluded[i]) sum += at_exclusion[i].residual;
+        }
+        t.effect = sum / static_cast<double>(dropped);
+      }
     } else if (!rejects && dropped >= options.min_readings_for_device) {
       const bool one_sided = positive == 0 || positive == dropped;
       t.kind = one_sided ? "outliers" : "noise";

@@ -41,8 +41,9 @@ std::string Devices(const std::vector<std::string>& ids) {
 void GlobalLine(const char* label, const GlobalTest& g, std::ostream& out) {
   out << label << ": chi2 " << G(g.chi2) << " on " << g.dof
       << " degrees of freedom, p = " << G(g.p_value) << " ("
-      << (g.passed ? "passes" : "fails") << "); sigma " << G(g.sigma) << ", "
-      << g.sigma_source << "\n";
+      << (g.passed ? "passes" : "fails") << "); sigma " << G(g.sigma)
+      << " (noise scale of sqrt(weight) x residual), " << g.sigma_source
+      << "\n";
 }
 
 }  // namespace
@@ -119,6 +120,9 @@ std::string FaultReportJson(const FaultReport& report) {
     Json jr = {{"global", GlobalJson(r.global)}};
     if (!r.excluded.empty()) {
       jr["excluded"] = r.excluded;
+      jr["lines"] = r.lines;
+      if (!r.device.empty()) jr["device"] = r.device;
+      if (!r.event.empty()) jr["event"] = r.event;
       jr["statistic"] = Number(r.statistic);
       jr["p_value"] = Number(r.p_value);
     }

@@ -30,6 +30,7 @@ EventObservations SubsetReadings(const EventObservations& obs,
     if (obs.has_truth()) out.truth.push_back(obs.truth[i]);
     if (!obs.weight.empty()) out.weight.push_back(obs.weight[i]);
     if (!obs.order.empty()) out.order.push_back(obs.order[i]);
+    if (!obs.correction.empty()) out.correction.push_back(obs.correction[i]);
     out.input_row.push_back(obs.input_row[i]);
   }
   return out;

@@ -100,5 +100,29 @@ TEST(OpenSkyMlat, HeldOutSynchronisationAtTheNoiseLevel) {
   }
 }
 
+TEST(OpenSkyMlat, SubtractingTheDelaysTwiceGetsANote) {
+  // `time` already has the delay removed: subtracting the delay column
+  // again leaves residuals that follow the delays, and the fit says so.
+  if (!std::filesystem::exists(kPath)) GTEST_SKIP() << kPath << " not found";
+  const auto noted = [](const CalibrationResult& c) {
+    for (const std::string& n : c.notes) {
+      if (n.find("may already have the delays removed") != std::string::npos) {
+        return true;
+      }
+    }
+    return false;
+  };
+  Result<Loaded> twice = Load(nlohmann::json::object());
+  ASSERT_TRUE(twice.ok()) << twice.status().message();
+  Result<EventFitResult> bad = CalibrateEvents(*twice->model, twice->obs, {});
+  ASSERT_TRUE(bad.ok()) << bad.status().message();
+  EXPECT_TRUE(noted(bad->calibration));
+  Result<Loaded> once = Load({{"delay_column", "none"}});
+  ASSERT_TRUE(once.ok()) << once.status().message();
+  Result<EventFitResult> good = CalibrateEvents(*once->model, once->obs, {});
+  ASSERT_TRUE(good.ok()) << good.status().message();
+  EXPECT_FALSE(noted(good->calibration));
+}
+
 }  // namespace
 }  // namespace macrocal::clock
