@@ -141,4 +141,15 @@ std::string LayoutNamed(int argc, char** argv, const Registry& registry) {
   return "";
 }
 
+std::string AddNamedModelFlags(CLI::App* cmd, int argc, char** argv,
+                               const Registry& registry, PluginFlags* flags) {
+  const std::string model = ModelNamed(argc, argv, registry.default_model());
+  if (const ModelPlugin* plugin = registry.FindModel(model)) {
+    flags->Add(cmd, plugin->options, "model " + plugin->name);
+  } else {
+    flags->Add(cmd, {}, "");
+  }
+  return model;
+}
+
 }  // namespace macrocal::cli

@@ -54,6 +54,12 @@ class PluginFlags {
 // read before parsing so that its flags can be added: the value of
 // --model / --model=NAME, or `fallback`.
 std::string ModelNamed(int argc, char** argv, const std::string& fallback);
+
+// The model the command line names (--model, else the registry's default)
+// with its options added to `cmd` as flags (after the command's own, which
+// keep their names); returns the model's name.
+std::string AddNamedModelFlags(CLI::App* cmd, int argc, char** argv,
+                               const Registry& registry, PluginFlags* flags);
 // The first word after "simulate" that is a registered layout, or "".
 std::string LayoutNamed(int argc, char** argv, const Registry& registry);
 

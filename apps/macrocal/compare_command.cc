@@ -146,13 +146,8 @@ void AddCompareCommand(CLI::App& app, const CommandLine& line, Action* run) {
   cmd->add_option("--format", args->format, "text or json")
       ->capture_default_str();
   // The model's own flags last: the command's flags keep their names.
-  args->model =
-      ModelNamed(line.argc, line.argv, line.registry->default_model());
-  if (const ModelPlugin* plugin = line.registry->FindModel(args->model)) {
-    args->model_flags.Add(cmd, plugin->options, "model " + plugin->name);
-  } else {
-    args->model_flags.Add(cmd, {}, "");
-  }
+  args->model = AddNamedModelFlags(cmd, line.argc, line.argv, *line.registry,
+                                   &args->model_flags);
   cmd->callback([args, run] { *run = [args] { return RunCompare(*args); }; });
 }
 

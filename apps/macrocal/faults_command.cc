@@ -90,13 +90,8 @@ void AddFaultsCommand(CLI::App& app, const CommandLine& line, Action* run) {
   cmd->add_option("--max-rounds", args->max_rounds, "exclusions at most")
       ->capture_default_str();
   args->constraints.Add(cmd, /*estimates=*/false);
-  args->model =
-      ModelNamed(line.argc, line.argv, line.registry->default_model());
-  if (const ModelPlugin* plugin = line.registry->FindModel(args->model)) {
-    args->model_flags.Add(cmd, plugin->options, "model " + plugin->name);
-  } else {
-    args->model_flags.Add(cmd, {}, "");
-  }
+  args->model = AddNamedModelFlags(cmd, line.argc, line.argv, *line.registry,
+                                   &args->model_flags);
   cmd->callback([args, run] { *run = [args] { return RunFaults(*args); }; });
 }
 

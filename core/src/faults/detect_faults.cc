@@ -3,15 +3,11 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
 #include "faults/fault_rounds.h"
 #include "faults/fault_statistics.h"
-#include "faults/leverage.h"
-#include "macrocal/event_fit.h"
 #include "macrocal/faults.h"
 #include "macrocal/number_format.h"
 
