@@ -8,6 +8,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "macrocal/atomic_file.h"
+#include "macrocal/fault_injection.h"
 #include "macrocal/output_paths.h"
 #include "macrocal/simulate_request.h"
 
@@ -20,6 +21,7 @@ struct SimulateArgs {
   std::string output = "-";
   std::string truth_params;
   PluginFlags layout_flags;
+  PluginFlags fault_flags;
 };
 
 int RunSimulate(const SimulateArgs& args) {
@@ -34,7 +36,11 @@ int RunSimulate(const SimulateArgs& args) {
   Result<nlohmann::json> options =
       args.layout_flags.ToJson((*plugin)->options, "simulate " + args.layout);
   if (!options.ok()) return Fail(cmd, options.status());
-  Result<Simulated> sim = Simulate(*args.registry, args.layout, *options);
+  Result<nlohmann::json> faults =
+      args.fault_flags.ToJson(FaultInjectionOptions(), "fault injection");
+  if (!faults.ok()) return Fail(cmd, faults.status());
+  Result<Simulated> sim =
+      Simulate(*args.registry, args.layout, *options, *faults);
   if (!sim.ok()) return Fail(cmd, sim.status());
   if (!args.truth_params.empty()) {
     Status s = WriteFileAtomically(
@@ -76,6 +82,8 @@ void AddSimulateCommand(CLI::App& app, const CommandLine& line, Action* run) {
     args->layout_flags.Add(cmd, plugin->options, "layout " + layout,
                            /*with_option_flag=*/false);
   }
+  args->fault_flags.Add(cmd, FaultInjectionOptions(), "fault injection",
+                        /*with_option_flag=*/false);
   cmd->callback([args, run] { *run = [args] { return RunSimulate(*args); }; });
 }
 

@@ -69,6 +69,7 @@ EventColumns ClockModel::columns() const {
   c.device = "receiver";
   c.value = options_.time_column;
   c.correction = options_.delay_column;
+  c.order = options_.time_column;  // readings in time: steps and drift
   c.device_kind = "receiver";
   return c;
 }

@@ -112,6 +112,10 @@ Result<Simulated> Run(const nlohmann::json& j) {
   out.truth = nlohmann::json::parse(TrueClocksJson(*sim));
   out.devices = sim->receptions.devices.size();
   out.rows = sim->receptions.size();
+  out.targets.value_column = "time";
+  out.targets.roles = {{"clock", "receiver"}};
+  out.targets.order_column = "time";
+  out.targets.noise_sd.assign(sim->receptions.size(), o.jitter_ns);
   return out;
 }
 

@@ -140,7 +140,19 @@ std::vector<OptionSpec> SimulatorOptions(Layout layout) {
        Type::kBool,
        false,
        "no frequency, orientation or detection-lag effects: the data follow "
-       "eq. (7) exactly",
+       "eq. (7) exactly (plus --noise, if given)",
+       {},
+       false},
+      {"noise",
+       Type::kNumber,
+       d.noise_cm,
+       "Gaussian error on the true distance (sd), cm",
+       {},
+       false},
+      {"weights",
+       Type::kBool,
+       false,
+       "add a column weight: 1/variance of the random error (cm^-2)",
        {},
        false},
       {"outliers",
@@ -239,6 +251,8 @@ Result<Simulated> RunTofSimulation(Layout layout, const nlohmann::json& j) {
   o.seed = j.at("seed").get<uint64_t>();
   o.repeats = j.at("repeats").get<int>();
   o.noise_free = j.at("noise_free").get<bool>();
+  o.noise_cm = j.at("noise").get<double>();
+  o.weights = j.at("weights").get<bool>();
   o.outlier_fraction = j.at("outliers").get<double>();
   o.outlier_factor = j.at("outlier_factor").get<double>();
   DeviceVariation& v = o.variation;
@@ -268,6 +282,13 @@ Result<Simulated> RunTofSimulation(Layout layout, const nlohmann::json& j) {
   out.truth = TrueParametersJson(*sim);
   out.devices = static_cast<int64_t>(sim->devices.size());
   out.rows = static_cast<int64_t>(sim->rows.size());
+  out.targets.value_column = "measured";
+  out.targets.roles = {{"transmitter", "transmitter"},
+                       {"receiver", "receiver"}};
+  out.targets.noise_sd.reserve(sim->rows.size());
+  for (const SimulatedRow& row : sim->rows) {
+    out.targets.noise_sd.push_back(row.noise_sd_cm / row.gain);
+  }
   return out;
 }
 

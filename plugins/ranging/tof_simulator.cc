@@ -28,6 +28,14 @@ Result<Simulation> SimulateTof(const SimulationOptions& o) {
   if (!(o.outlier_fraction >= 0 && o.outlier_fraction <= 1)) {
     return InvalidArgument("--outliers must be a fraction between 0 and 1");
   }
+  if (!(o.noise_cm >= 0) || !std::isfinite(o.noise_cm)) {
+    return InvalidArgument("--noise must be a standard deviation >= 0 (cm)");
+  }
+  if (o.weights && o.noise_free && o.noise_cm == 0) {
+    return InvalidArgument(
+        "--weights: a noise-free simulation without --noise has no variance "
+        "to weight by");
+  }
   if (!(o.outlier_factor > 0) || !std::isfinite(o.outlier_factor)) {
     return InvalidArgument("--outlier-factor must be a positive number");
   }
@@ -79,6 +87,7 @@ Result<Simulation> SimulateTof(const SimulationOptions& o) {
   }
 
   Simulation sim;
+  sim.with_weights = o.weights;
   const int64_t n = static_cast<int64_t>(pos.size());
   sim.devices.resize(n);
   auto startup = [&]() {
@@ -154,12 +163,17 @@ Result<Simulation> SimulateTof(const SimulationOptions& o) {
               std::abs(tx.tx_frequency_khz - rx.rx_frequency_khz);
       gain -= v.orientation_effect * std::cos(bearing - kMicBearing);
     }
+    const double sigma =
+        o.noise_free ? 0.0
+                     : v.detection_lag_sd_cm + v.detection_lag_relative * truth;
+    const double noise_sd = std::sqrt(sigma * sigma * (1 - 2 / std::numbers::pi) +
+                                      o.noise_cm * o.noise_cm);
     for (int k = 0; k < o.repeats; ++k) {
-      const double sigma =
-          v.detection_lag_sd_cm + v.detection_lag_relative * truth;
       const double lag = o.noise_free ? 0.0 : -std::abs(sigma * normal(rng));
-      const double measured = (truth - tx.tx_bias - rx.rx_bias - lag) / gain;
-      sim.rows.push_back({t, r, measured, truth});
+      const double gaussian = o.noise_cm > 0 ? o.noise_cm * normal(rng) : 0.0;
+      const double measured =
+          (truth - tx.tx_bias - rx.rx_bias - lag + gaussian) / gain;
+      sim.rows.push_back({t, r, measured, truth, noise_sd, gain});
     }
   }
   if (o.outlier_fraction > 0) {
@@ -193,6 +207,7 @@ PairObservations SimulationToObservations(const Simulation& sim) {
 std::string SimulationToCsv(const Simulation& sim) {
   std::string out =
       "transmitter,receiver,measured,truth,tx_frequency_khz,rx_frequency_khz";
+  if (sim.with_weights) out += ",weight";
   out += sim.with_outliers ? ",outlier\n" : "\n";
   out.reserve(sim.rows.size() * 64);
   for (const SimulatedRow& row : sim.rows) {
@@ -209,6 +224,10 @@ std::string SimulationToCsv(const Simulation& sim) {
     out += FormatShortest(tx.tx_frequency_khz);
     out += ',';
     out += FormatShortest(rx.rx_frequency_khz);
+    if (sim.with_weights) {
+      out += ',';
+      out += FormatShortest(1 / (row.noise_sd_cm * row.noise_sd_cm));
+    }
     if (sim.with_outliers) out += row.outlier ? ",1" : ",0";
     out += '\n';
   }

@@ -16,7 +16,9 @@
 //              microphone sits in a corner at φ_mic = 45°): the tone arrives
 //              louder from one side than the other, ±ω on the gain,
 //   ε ≤ 0      detection lag: half-normal with σ = σ_0 + σ_1·d* (the tone
-//              weakens with distance), never early.
+//              weakens with distance), never early; plus, if asked, a
+//              Gaussian error N(0, noise_cm) on d* (with noise_free and
+//              noise_cm, the data follow eq. (7) plus Gaussian noise).
 // With B ≤ 0, ε ≤ 0 and 2·gain_max + ω ≤ 1 every estimate is ≥ the true
 // distance, as on the real testbed.
 // Distances are in cm.
@@ -68,6 +70,8 @@ struct SimulationOptions {
   // data are those of the clean simulation) read `outlier_factor` times long.
   double outlier_fraction = 0.0;
   double outlier_factor = 1.4;
+  double noise_cm = 0;   // Gaussian error on the true distance, sd
+  bool weights = false;  // the CSV gets a column weight = 1/σ² (cm⁻²)
   DeviceVariation variation;
 };
 
@@ -81,6 +85,10 @@ struct SimulatedDevice {
 struct SimulatedRow {
   int32_t transmitter, receiver;
   double measured, truth;
+  // Standard deviation of the random error of the calibrated distance (cm):
+  // √(σ_lag²(1 − 2/π) + noise_cm²); of `measured` it is this / the gain.
+  double noise_sd_cm = 0;
+  double gain = 1;       // G_T + G_R less the pair's frequency, orientation
   bool outlier = false;  // an injected gross error
 };
 
@@ -88,6 +96,7 @@ struct Simulation {
   std::vector<SimulatedDevice> devices;
   std::vector<SimulatedRow> rows;
   bool with_outliers = false;  // the CSV gets a column `outlier` (0/1)
+  bool with_weights = false;   // the CSV gets a column `weight` (1/σ², cm⁻²)
 };
 
 Result<Simulation> SimulateTof(const SimulationOptions& options);
@@ -96,7 +105,7 @@ Result<Simulation> SimulateTof(const SimulationOptions& options);
 PairObservations SimulationToObservations(const Simulation& simulation);
 
 // transmitter,receiver,measured,truth,tx_frequency_khz,rx_frequency_khz
-// with round-trip exact numbers.
+// [,weight][,outlier] with round-trip exact numbers.
 std::string SimulationToCsv(const Simulation& simulation);
 
 // The true eq. (7) parameters in the parameter-file format (model tof, unit

@@ -148,6 +148,10 @@ Result<Simulated> Run(const nlohmann::json& j) {
   out.truth = nlohmann::json::parse(TrueSensorsJson(*sim));
   out.devices = sim->readings.devices.size();
   out.rows = sim->readings.size();
+  out.targets.value_column = "value";
+  out.targets.roles = {{"sensor", "sensor"}};
+  out.targets.order_column = "time";
+  out.targets.noise_sd.assign(sim->readings.size(), o.noise);
   return out;
 }
 

@@ -25,6 +25,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "macrocal/calibration.h"
@@ -70,6 +71,17 @@ struct ModelPlugin {
       create_event_model;
 };
 
+// Where a simulator's readings are, for fault injection
+// (fault_injection.h): the reading's column, the device column of each
+// role, the time/order column, and each data row's noise standard
+// deviation in the reading's unit.
+struct FaultTargets {
+  std::string value_column;
+  std::vector<std::pair<std::string, std::string>> roles;  // role, column
+  std::string order_column;  // empty: none (no steps or drift)
+  std::vector<double> noise_sd;  // per data row; empty: not injectable
+};
+
 // What a simulator produces: the observations as CSV text in the model's
 // input format, and the true parameters as a parameter-file-like JSON.
 struct Simulated {
@@ -77,6 +89,7 @@ struct Simulated {
   nlohmann::json truth;
   int64_t devices = 0;
   int64_t rows = 0;
+  FaultTargets targets;
 };
 
 struct SimulatorPlugin {

@@ -1,7 +1,7 @@
 // Simulating a test network: what `macrocal simulate LAYOUT` does, as one
 // library call: the layout's options checked against its specs (defaults
 // filled in), then its simulator run (seeded: the same options give the
-// same bytes).
+// same bytes), then, if asked, faults injected (fault_injection.h).
 #ifndef MACROCAL_SIMULATE_REQUEST_H_
 #define MACROCAL_SIMULATE_REQUEST_H_
 
@@ -12,8 +12,11 @@
 
 namespace macrocal {
 
+// `fault_options`: checked against FaultInjectionOptions(); empty or null
+// injects nothing.
 Result<Simulated> Simulate(const Registry& registry, const std::string& layout,
-                           const nlohmann::json& options);
+                           const nlohmann::json& options,
+                           const nlohmann::json& fault_options = {});
 
 }  // namespace macrocal
 

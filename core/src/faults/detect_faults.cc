@@ -75,6 +75,9 @@ Result<FaultReport> DetectFaults(const Registry& registry,
   }
   const std::vector<DeviceRole> roles = DeviceRoles(data);
   const std::vector<double> raw = RawValues(data);
+  const std::vector<double> times = data.kind == ObservationKind::kEvents
+                                        ? data.events.order
+                                        : std::vector<double>{};
   const std::vector<uint8_t> stuck = StuckDevices(data);
   const std::vector<std::vector<int64_t>> readings_of_event =
       data.kind == ObservationKind::kEvents
@@ -254,10 +257,19 @@ Result<FaultReport> DetectFaults(const Registry& registry,
   std::vector<int64_t> excluded_count(roles.size(), 0);
   for (size_t k = 0; k < roles.size(); ++k) {
     order[k] = k;
-    first_p[k] = faults_internal::TestDeviceRole(roles[k], *round, tests, raw,
-                                                 stuck[roles[k].device])
-                     .p_value;
-    for (int64_t i : roles[k].readings) excluded_count[k] += excluded[i];
+    const DeviceTest t = faults_internal::TestDeviceRole(
+        roles[k], *round, tests, raw, times, stuck[roles[k].device]);
+    double sum_w2 = t.statistic;
+    int64_t n = t.readings;
+    for (int64_t i : roles[k].readings) {
+      if (!excluded[i]) continue;
+      ++excluded_count[k];
+      sum_w2 += at_exclusion[i].standardised_residual *
+                at_exclusion[i].standardised_residual;
+      ++n;
+    }
+    first_p[k] = faults_internal::ChiSquaredUpperTail(
+        sum_w2, static_cast<double>(n));
   }
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
     const bool ra = first_p[a] < device_level, rb = first_p[b] < device_level;
@@ -270,7 +282,7 @@ Result<FaultReport> DetectFaults(const Registry& registry,
   for (size_t k : order) {
     const DeviceRole& role = roles[k];
     DeviceTest t = faults_internal::TestDeviceRole(role, *round, masked, raw,
-                                                   stuck[role.device]);
+                                                   times, stuck[role.device]);
     int64_t dropped = 0, positive = 0;
     double sum_w2 = 0, sum_r = 0, sum_r2 = 0;
     for (int64_t i : role.readings) {
@@ -286,6 +298,14 @@ Result<FaultReport> DetectFaults(const Registry& registry,
       }
     }
     const bool rejects = t.p_value < device_level;
+    const double final_statistic = t.statistic;
+    const int64_t final_readings = t.readings;
+    // Its readings on the final fit and those excluded (their w when
+    // excluded) together: a device with few readings may show its fault
+    // only in both.
+    const double combined_p = faults_internal::ChiSquaredUpperTail(
+        t.statistic + sum_w2, static_cast<double>(t.readings + dropped));
+    const bool combined_rejects = dropped > 0 && combined_p < device_level;
     if (stuck[role.device]) {
       // Excluded before any test: no statistic.
       t.kind = "stuck";
@@ -306,13 +326,19 @@ Result<FaultReport> DetectFaults(const Registry& registry,
         }
         t.effect = sum / static_cast<double>(dropped);
       }
-    } else if (!rejects && dropped >= options.min_readings_for_device) {
+    } else if (!rejects && (combined_rejects ||
+                            dropped >= options.min_readings_for_device)) {
       const bool one_sided = positive == 0 || positive == dropped;
       t.kind = one_sided ? "outliers" : "noise";
       t.statistic = sum_w2;
       t.readings = dropped;
       t.p_value = faults_internal::ChiSquaredUpperTail(
           sum_w2, static_cast<double>(dropped));
+      if (combined_rejects) {
+        t.statistic += final_statistic;
+        t.readings += final_readings;
+        t.p_value = combined_p;
+      }
       t.effect = one_sided ? sum_r / static_cast<double>(dropped)
                            : std::sqrt(sum_r2 / static_cast<double>(dropped));
     } else if (!rejects) {

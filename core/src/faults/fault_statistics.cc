@@ -1,5 +1,7 @@
 #include "faults/fault_statistics.h"
 
+#include "faults/change_point.h"
+
 #include <algorithm>
 #include <boost/math/distributions/chi_squared.hpp>
 #include <boost/math/distributions/normal.hpp>
@@ -93,14 +95,16 @@ RoundTests TestRound(const RoundResiduals& round, const FaultOptions& options,
 
 DeviceTest TestDeviceRole(const DeviceRole& role, const RoundResiduals& round,
                           const RoundTests& tests,
-                          const std::vector<double>& raw, bool stuck) {
+                          const std::vector<double>& raw,
+                          const std::vector<double>& time, bool stuck) {
   DeviceTest d;
-  std::vector<double> w, r, x;
+  std::vector<double> w, r, x, times;
   for (int64_t i : role.readings) {
     if (!tests.testable[i]) continue;
     w.push_back(tests.w[i]);
     r.push_back(round.residual[i]);
     x.push_back(raw.empty() ? 0.0 : raw[i]);
+    if (!time.empty()) times.push_back(time[i]);
   }
   const double n = static_cast<double>(w.size());
   d.readings = static_cast<int64_t>(w.size());
@@ -147,6 +151,20 @@ DeviceTest TestDeviceRole(const DeviceRole& role, const RoundResiduals& round,
              bias_share < 0.8) {
     d.kind = "outliers";
     d.effect = top_r;
+  } else if (!times.empty() && [&] {
+               // A step or a drift: explains most of Σ w², and at least
+               // half of what a constant leaves, and more than a gain.
+               const ChangeShares c = FitChanges(times, w, r);
+               const bool step = c.step.share >= c.drift.share;
+               const ChangeFit& best = step ? c.step : c.drift;
+               if (best.share < 0.5 || best.share < gain_share ||
+                   best.share - bias_share < 0.5 * (1 - bias_share)) {
+                 return false;
+               }
+               d.kind = step ? "step" : "drift";
+               d.effect = best.size;
+               return true;
+             }()) {
   } else if (bias_share >= 0.5) {
     d.kind = "bias";
     d.effect = mean_r;

@@ -55,11 +55,13 @@ struct DeviceRole {
 };
 
 // Its test over the testable readings of `tests`; `raw` the raw value of
-// every reading (kind "gain"), `stuck` whether its readings never vary while
-// its events do.
+// every reading (kind "gain"), `time` its time (kinds "step" and "drift";
+// empty: none), `stuck` whether its readings never vary while its events
+// do.
 DeviceTest TestDeviceRole(const DeviceRole& role, const RoundResiduals& round,
                           const RoundTests& tests,
-                          const std::vector<double>& raw, bool stuck);
+                          const std::vector<double>& raw,
+                          const std::vector<double>& time, bool stuck);
 
 }  // namespace macrocal::faults_internal
 
