@@ -166,8 +166,8 @@ Result<Simulation> SimulateTof(const SimulationOptions& o) {
     const double sigma =
         o.noise_free ? 0.0
                      : v.detection_lag_sd_cm + v.detection_lag_relative * truth;
-    const double noise_sd = std::sqrt(sigma * sigma * (1 - 2 / std::numbers::pi) +
-                                      o.noise_cm * o.noise_cm);
+    const double noise_sd = std::sqrt(
+        sigma * sigma * (1 - 2 / std::numbers::pi) + o.noise_cm * o.noise_cm);
     for (int k = 0; k < o.repeats; ++k) {
       const double lag = o.noise_free ? 0.0 : -std::abs(sigma * normal(rng));
       const double gaussian = o.noise_cm > 0 ? o.noise_cm * normal(rng) : 0.0;

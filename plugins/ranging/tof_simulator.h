@@ -96,7 +96,7 @@ struct Simulation {
   std::vector<SimulatedDevice> devices;
   std::vector<SimulatedRow> rows;
   bool with_outliers = false;  // the CSV gets a column `outlier` (0/1)
-  bool with_weights = false;   // the CSV gets a column `weight` (1/σ², cm⁻²)
+  bool with_weights = false;  // the CSV gets a column `weight` (1/σ², cm⁻²)
 };
 
 Result<Simulation> SimulateTof(const SimulationOptions& options);

@@ -78,7 +78,7 @@ struct ModelPlugin {
 struct FaultTargets {
   std::string value_column;
   std::vector<std::pair<std::string, std::string>> roles;  // role, column
-  std::string order_column;  // empty: none (no steps or drift)
+  std::string order_column;      // empty: none (no steps or drift)
   std::vector<double> noise_sd;  // per data row; empty: not injectable
 };
 

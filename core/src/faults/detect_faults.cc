@@ -268,8 +268,8 @@ Result<FaultReport> DetectFaults(const Registry& registry,
                 at_exclusion[i].standardised_residual;
       ++n;
     }
-    first_p[k] = faults_internal::ChiSquaredUpperTail(
-        sum_w2, static_cast<double>(n));
+    first_p[k] =
+        faults_internal::ChiSquaredUpperTail(sum_w2, static_cast<double>(n));
   }
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
     const bool ra = first_p[a] < device_level, rb = first_p[b] < device_level;
@@ -328,8 +328,11 @@ Result<FaultReport> DetectFaults(const Registry& registry,
       }
     } else if (!rejects && (combined_rejects ||
                             dropped >= options.min_readings_for_device)) {
-      const bool one_sided = positive == 0 || positive == dropped;
-      t.kind = one_sided ? "outliers" : "noise";
+      // Of one sign (NLOS-like) when enough were excluded to tell; with
+      // fewer, the kind its readings on the final fit suggest.
+      const bool enough = dropped >= options.min_readings_for_device;
+      const bool one_sided = enough && (positive == 0 || positive == dropped);
+      t.kind = one_sided ? "outliers" : enough ? "noise" : t.kind;
       t.statistic = sum_w2;
       t.readings = dropped;
       t.p_value = faults_internal::ChiSquaredUpperTail(
@@ -343,7 +346,12 @@ Result<FaultReport> DetectFaults(const Registry& registry,
                            : std::sqrt(sum_r2 / static_cast<double>(dropped));
     } else if (!rejects) {
       continue;
-    } else if (t.kind != "gain") {
+    } else if (t.kind != "gain" && t.kind != "step" && t.kind != "drift") {
+      // Enough excluded readings, all of one sign: NLOS-like.
+      if (t.kind == "noise" && dropped >= faults_internal::kOneSided &&
+          (positive == 0 || positive == dropped)) {
+        t.kind = "outliers";
+      }
       // The size of the effect over all its readings, excluded ones too,
       // against the final fit.
       double sum = 0, sum2 = 0, count = 0;

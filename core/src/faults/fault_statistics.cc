@@ -1,12 +1,12 @@
 #include "faults/fault_statistics.h"
 
-#include "faults/change_point.h"
-
 #include <algorithm>
 #include <boost/math/distributions/chi_squared.hpp>
 #include <boost/math/distributions/normal.hpp>
 #include <cmath>
 #include <limits>
+
+#include "faults/change_point.h"
 
 namespace macrocal::faults_internal {
 namespace {
@@ -147,18 +147,19 @@ DeviceTest TestDeviceRole(const DeviceRole& role, const RoundResiduals& round,
   if (stuck) {
     d.kind = "stuck";
     d.effect = mean_r;
-  } else if (w.size() >= 5 && top_t > 0.8 * t && one_sided &&
+  } else if (top >= kOneSided && top_t > 0.5 * t && one_sided &&
              bias_share < 0.8) {
+    // The largest fifth of one sign, carrying most of Σ w².
     d.kind = "outliers";
     d.effect = top_r;
   } else if (!times.empty() && [&] {
                // A step or a drift: explains most of Σ w², and at least
-               // half of what a constant leaves, and more than a gain.
-               const ChangeShares c = FitChanges(times, w, r);
+               // half of what a constant, a rate and a gain leave.
+               const ChangeShares c = FitChanges(times, x, w, r);
                const bool step = c.step.share >= c.drift.share;
                const ChangeFit& best = step ? c.step : c.drift;
-               if (best.share < 0.5 || best.share < gain_share ||
-                   best.share - bias_share < 0.5 * (1 - bias_share)) {
+               if (best.share < 0.5 ||
+                   best.share - c.base_share < 0.5 * (1 - c.base_share)) {
                  return false;
                }
                d.kind = step ? "step" : "drift";

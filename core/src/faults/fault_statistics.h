@@ -14,6 +14,10 @@ namespace macrocal::faults_internal {
 
 // Upper tail of χ² with `dof` degrees of freedom at x.
 double ChiSquaredUpperTail(double x, double dof);
+
+// Readings of one sign that make a device's errors one-sided (NLOS-like):
+// 7 symmetric errors are all of one sign with probability 2^-6 ≈ 0.016.
+inline constexpr int kOneSided = 7;
 // Two-sided tail of the standard normal at |z|.
 double NormalTwoSidedTail(double z);
 // The Šidák per-test level for a family-wise α over `tests` tests.

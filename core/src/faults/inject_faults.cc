@@ -48,9 +48,8 @@ std::vector<double> Changes(const FaultInjection& f,
   // device's span (so that several faulty devices do not change at once).
   std::vector<double> sorted = orders;
   std::sort(sorted.begin(), sorted.end());
-  const double t_mid =
-      sorted[static_cast<size_t>((0.25 + 0.5 * unit(rng)) *
-                                 static_cast<double>(sorted.size() - 1))];
+  const double t_mid = sorted[static_cast<size_t>(
+      (0.25 + 0.5 * unit(rng)) * static_cast<double>(sorted.size() - 1))];
   const double t_end = *std::max_element(orders.begin(), orders.end());
   for (size_t k = 0; k < rows.size(); ++k) {
     const double sd = data[rows[k]].sd;
@@ -96,13 +95,10 @@ const std::vector<OptionSpec>& FaultInjectionOptions() {
     std::vector<std::string> choices = {"none"};
     for (const std::string& k : FaultKinds()) choices.push_back(k);
     return std::vector<OptionSpec>{
-        {"fault",
-         Type::kString,
-         "none",
+        {"fault", Type::kString, "none",
          "inject faults of this kind (docs/faults.md): none, bias, gain, "
          "noise, stuck, step, drift, nlos; adds a column fault (0/1)",
-         choices,
-         false},
+         choices, false},
         {"fault_size",
          Type::kNumber,
          5.0,
@@ -234,10 +230,9 @@ Status InjectFaults(const FaultInjection& f, Simulated* sim) {
     }
   }
   if (f.count > static_cast<int64_t>(by_device.size())) {
-    return InvalidArgument("--fault-count " + std::to_string(f.count) +
-                           " is more than the " +
-                           std::to_string(by_device.size()) + " devices of role " +
-                           role);
+    return InvalidArgument(
+        "--fault-count " + std::to_string(f.count) + " is more than the " +
+        std::to_string(by_device.size()) + " devices of role " + role);
   }
   // Devices by name (a std::map: the order does not depend on hashing).
   std::vector<std::string> names;
@@ -279,10 +274,9 @@ Status InjectFaults(const FaultInjection& f, Simulated* sim) {
   }
   sim->csv = std::move(out);
   std::sort(chosen.begin(), chosen.end());
-  sim->truth["injected_faults"] = {
-      {"kind", f.kind},        {"size", f.size},
-      {"size_unit", "noise sd"}, {"role", role},
-      {"devices", chosen},     {"lines", lines}};
+  sim->truth["injected_faults"] = {{"kind", f.kind},          {"size", f.size},
+                                   {"size_unit", "noise sd"}, {"role", role},
+                                   {"devices", chosen},       {"lines", lines}};
   if (f.kind == "nlos") sim->truth["injected_faults"]["fraction"] = f.fraction;
   return Status::Ok();
 }
