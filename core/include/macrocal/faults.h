@@ -23,9 +23,22 @@
 // testable readings, and the devices' tests likewise over the devices and
 // roles tested, so that α is the family-wise rate of each family.
 //
+// Events (event models, an event with three readings or more): the event's
+// share of the weighted sum of squares against χ² with the event's
+// redundancy as degrees of freedom, at the Šidák level over the events
+// tested (core/src/faults/event_tests.h gives the reasoning). An event
+// whose stimulus is wrong makes every reading of it disagree; it is a
+// candidate for exclusion as a whole when its test rejects and still
+// rejects once its worst reading is taken out (one faulty reading does not
+// explain it).
+//
 // Identification and exclusion: while the global test fails, the worst
-// reading (largest |w| whose test rejects) is excluded, and the fit is
-// repeated and tested again.
+// reading (largest |w| whose test rejects) or a candidate event is
+// excluded, and the fit is repeated and tested again. The event goes when
+// it holds the worst reading, when no reading's test rejects, or when its
+// Šidák-adjusted p-value (over the events tested) is not above the worst
+// reading's (over the readings tested); readings excluded with their event
+// do not count against their devices.
 // It stops when the global test passes, when nothing rejects, when the fit
 // would no longer be identifiable, or after `max_rounds`. Against swamping
 // (a good reading excluded because a fault next to it inflated its
@@ -106,11 +119,30 @@ struct FaultRound {
   // the last round.
   std::string excluded;
   // The same as data: the input lines excluded, and the device (stuck) or
-  // the event (two readings) they belong to, when the round excluded one.
+  // the event they belong to (two readings, or excluded by its event
+  // test), when the round excluded one.
   std::vector<int64_t> lines;
   std::string device, event;
-  double statistic = 0;  // |w| of the reading; NaN for a stuck device
+  // |w| of the reading; an event's test statistic (three readings or more);
+  // NaN for a stuck device.
+  double statistic = 0;
   double p_value = 1;
+  double dof = 0;  // of an event's test; 0 for a reading or a device
+};
+
+// An event excluded as a whole by its event test (three readings or more),
+// as it showed in the round that excluded it.
+struct EventTest {
+  std::string event;                 // its id
+  std::vector<int64_t> lines;        // its readings' input lines
+  std::vector<std::string> devices;  // of those readings
+  double statistic = 0;              // Σ w r² / σ² over its readings
+  double dof = 0;                    // its redundancy, Σ (1 − h)
+  double p_value = 1;
+  // The same once its worst reading is taken out (dof − 1): still
+  // rejecting, so one faulty reading does not explain the event.
+  double remainder = 0;
+  double remainder_p_value = 1;
 };
 
 struct FaultReport {
@@ -122,6 +154,9 @@ struct FaultReport {
   GlobalTest initial, final_test;
   std::vector<FaultRound> rounds;
   std::vector<DeviceTest> flagged_devices;
+  // Events excluded whole by their event test, in the order excluded (their
+  // readings are also in flagged_observations).
+  std::vector<EventTest> flagged_events;
   // Excluded and still rejected readings, in input order.
   std::vector<ReadingTest> flagged_observations;
   std::vector<ReadingTest> untestable;
@@ -144,7 +179,8 @@ Result<FaultReport> DetectFaults(const Registry& registry,
 // p_value, sigma, sigma_source, passed), rounds, flagged_devices (id, role,
 // kind, statistic, readings, p_value, effect, unit) and
 // flagged_observations (line, devices, residual, standardised_residual,
-// redundancy, p_value), untestable, notes.
+// redundancy, p_value), flagged_events (event, lines, devices, statistic,
+// dof, p_value, remainder, remainder_p_value), untestable, notes.
 std::string FaultReportText(const FaultReport& report);
 std::string FaultReportJson(const FaultReport& report);
 

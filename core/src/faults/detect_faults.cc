@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "faults/event_tests.h"
 #include "faults/fault_rounds.h"
 #include "faults/fault_statistics.h"
 #include "macrocal/faults.h"
@@ -15,6 +16,8 @@ namespace macrocal {
 
 using faults_internal::DeviceRole;
 using faults_internal::DeviceRoles;
+using faults_internal::EventRoundTests;
+using faults_internal::EventTestResult;
 using faults_internal::FitRound;
 using faults_internal::MakeReadingTest;
 using faults_internal::RawValues;
@@ -26,6 +29,40 @@ using faults_internal::StuckDevices;
 namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+// The candidate event to exclude in this round, or null for the worst
+// reading (faults.h): the candidate holding the worst reading; else the
+// most significant candidate, when no reading rejects or its
+// Šidák-adjusted p-value is not above the worst reading's.
+const EventTestResult* ChooseEvent(const EventRoundTests& events,
+                                   const Dataset& data, int64_t worst,
+                                   bool reading_rejects,
+                                   const RoundTests& tests) {
+  const EventTestResult* best = nullptr;
+  for (const EventTestResult& t : events.events) {
+    if (!t.candidate) continue;
+    if (worst >= 0 && t.event == data.events.event[worst]) return &t;
+    if (best == nullptr || t.p_value < best->p_value ||
+        (t.p_value == best->p_value &&
+         t.statistic / t.dof > best->statistic / best->dof)) {
+      best = &t;
+    }
+  }
+  if (best == nullptr || !reading_rejects) return best;
+  const double event_p = faults_internal::SidakAdjusted(
+      best->p_value, static_cast<int64_t>(events.events.size()));
+  const double reading_p = faults_internal::SidakAdjusted(
+      faults_internal::NormalTwoSidedTail(tests.w[worst]), tests.num_testable);
+  return event_p <= reading_p ? best : nullptr;
+}
+
+std::string JoinLines(const std::vector<int64_t>& lines) {
+  std::string s;
+  for (size_t k = 0; k < lines.size(); ++k) {
+    s += (k ? ", " : "") + std::to_string(lines[k]);
+  }
+  return s;
+}
 
 }  // namespace
 
@@ -82,6 +119,11 @@ Result<FaultReport> DetectFaults(const Registry& registry,
           : std::vector<std::vector<int64_t>>{};
   std::vector<uint8_t> excluded(data.size(), 0);
   std::vector<int64_t> excluded_readings;  // one at a time, in order
+  // Events excluded whole by their event test, in order, and which readings
+  // went with an event (they do not count against their devices).
+  std::vector<EventTest> excluded_events;
+  std::vector<std::vector<int64_t>> excluded_event_readings;
+  std::vector<uint8_t> by_event(data.size(), 0);
   // What each excluded reading showed in the round that excluded it.
   std::vector<ReadingTest> at_exclusion(data.size());
   Result<RoundResiduals> round = FitRound(model, data, excluded, options_used);
@@ -142,13 +184,73 @@ Result<FaultReport> DetectFaults(const Registry& registry,
         worst = static_cast<int64_t>(i);
       }
     }
-    if (worst < 0 || std::abs(tests.w[worst]) <= tests.reading_threshold) {
+    const bool reading_rejects =
+        worst >= 0 && std::abs(tests.w[worst]) > tests.reading_threshold;
+    const EventRoundTests event_tests =
+        data.kind == ObservationKind::kEvents
+            ? faults_internal::TestEvents(readings_of_event, *round, tests,
+                                          options)
+            : EventRoundTests{};
+    const EventTestResult* event =
+        ChooseEvent(event_tests, data, worst, reading_rejects, tests);
+    if (!reading_rejects && event == nullptr) {
       report.notes.push_back(
-          "the global test fails but no single reading's w-test rejects: "
-          "the noise may be larger than the weights say, or spread over many "
-          "readings");
+          "the global test fails but no single reading's w-test rejects " +
+          std::string(event_tests.events.empty()
+                          ? ""
+                          : "(nor any event's test beyond its worst "
+                            "reading)") +
+          ": the noise may be larger than the weights say, or spread over "
+          "many readings");
       report.rounds.push_back(fr);
       break;
+    }
+    if (event != nullptr) {
+      // The event as a whole: its stimulus, not one reading, is wrong.
+      std::vector<uint8_t> trial = excluded;
+      EventTest et;
+      et.event = data.events.event_ids[event->event];
+      for (int64_t i : event->readings) {
+        trial[i] = 1;
+        et.lines.push_back(data.table.LineNumber(data.input_row(i)));
+        et.devices.push_back(data.devices().name(data.events.device[i]));
+      }
+      et.statistic = event->statistic;
+      et.dof = event->dof;
+      et.p_value = event->p_value;
+      et.remainder = event->remainder;
+      et.remainder_p_value = event->remainder_p_value;
+      fr.event = et.event;
+      fr.lines = et.lines;
+      fr.statistic = et.statistic;
+      fr.p_value = et.p_value;
+      fr.dof = et.dof;
+      fr.excluded = "event " + et.event + " (lines " + JoinLines(et.lines) +
+                    "; its readings disagree beyond one faulty reading: " +
+                    FormatSignificant(et.remainder, 4) + " on " +
+                    FormatSignificant(event->remainder_dof, 4) +
+                    " degrees of freedom without its worst, p = " +
+                    FormatSignificant(et.remainder_p_value, 4) + ")";
+      Result<RoundResiduals> next = FitRound(model, data, trial, options_used);
+      if (!next.ok()) {
+        report.notes.push_back("excluding " + fr.excluded +
+                               " would leave the fit unidentifiable (" +
+                               next.status().message() + "): stopped");
+        fr.excluded.clear();
+        report.rounds.push_back(fr);
+        break;
+      }
+      report.rounds.push_back(fr);
+      for (int64_t i : event->readings) {
+        at_exclusion[i] = MakeReadingTest(data, i, *round, tests);
+        by_event[i] = 1;
+      }
+      excluded_events.push_back(std::move(et));
+      excluded_event_readings.push_back(event->readings);
+      excluded = std::move(trial);
+      round = std::move(next);
+      tests = faults_internal::TestRound(*round, options, a_priori);
+      continue;
     }
     std::vector<uint8_t> trial = excluded;
     trial[worst] = 1;
@@ -201,6 +303,39 @@ Result<FaultReport> DetectFaults(const Registry& registry,
     round = std::move(next);
     tests = faults_internal::TestRound(*round, options, a_priori);
   }
+  // Against swamping: each event excluded whole tried back in, and kept
+  // when its event test, its readings' tests and the global test pass.
+  std::vector<uint8_t> event_kept(excluded_events.size(), 0);
+  for (size_t k = 0; k < excluded_events.size(); ++k) {
+    std::vector<uint8_t> trial = excluded;
+    for (int64_t i : excluded_event_readings[k]) trial[i] = 0;
+    Result<RoundResiduals> back = FitRound(model, data, trial, options_used);
+    if (!back.ok()) continue;
+    const RoundTests t = faults_internal::TestRound(*back, options, a_priori);
+    if (!t.global.passed) continue;
+    bool clean = true;
+    for (int64_t i : excluded_event_readings[k]) {
+      clean =
+          clean && (!t.testable[i] || std::abs(t.w[i]) <= t.reading_threshold);
+    }
+    const EventRoundTests te =
+        faults_internal::TestEvents(readings_of_event, *back, t, options);
+    for (const EventTestResult& e : te.events) {
+      if (e.event == data.events.event[excluded_event_readings[k][0]]) {
+        clean = clean && !e.rejects;
+      }
+    }
+    if (!clean) continue;
+    excluded = std::move(trial);
+    round = std::move(back);
+    tests = t;
+    event_kept[k] = 1;
+    for (int64_t i : excluded_event_readings[k]) by_event[i] = 0;
+    report.restored += static_cast<int64_t>(excluded_event_readings[k].size());
+  }
+  for (size_t k = 0; k < excluded_events.size(); ++k) {
+    if (!event_kept[k]) report.flagged_events.push_back(excluded_events[k]);
+  }
   // Against swamping: each excluded reading tried back in.
   for (int64_t i : excluded_readings) {
     std::vector<uint8_t> trial = excluded;
@@ -251,13 +386,15 @@ Result<FaultReport> DetectFaults(const Registry& registry,
   // how many of their readings were excluded.
   std::vector<size_t> order(roles.size());
   std::vector<double> first_p(roles.size());
-  std::vector<int64_t> excluded_count(roles.size(), 0);
+  std::vector<int64_t> excluded_count(roles.size(), 0);  // not by event
   for (size_t k = 0; k < roles.size(); ++k) {
     order[k] = k;
     first_p[k] = faults_internal::TestDeviceRole(roles[k], *round, tests, raw,
                                                  stuck[roles[k].device])
                      .p_value;
-    for (int64_t i : roles[k].readings) excluded_count[k] += excluded[i];
+    for (int64_t i : roles[k].readings) {
+      excluded_count[k] += excluded[i] && !by_event[i];
+    }
   }
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
     const bool ra = first_p[a] < device_level, rb = first_p[b] < device_level;
@@ -266,7 +403,9 @@ Result<FaultReport> DetectFaults(const Registry& registry,
     return excluded_count[a] > excluded_count[b];
   });
   RoundTests masked = tests;
-  std::vector<uint8_t> explained(data.size(), 0);  // by a flagged role
+  // By a flagged role, or by an event excluded whole (its readings say the
+  // event was wrong, not their devices).
+  std::vector<uint8_t> explained = by_event;
   for (size_t k : order) {
     const DeviceRole& role = roles[k];
     DeviceTest t = faults_internal::TestDeviceRole(role, *round, masked, raw,
@@ -323,7 +462,7 @@ Result<FaultReport> DetectFaults(const Registry& registry,
       double sum = 0, sum2 = 0, count = 0;
       for (int64_t i : role.readings) {
         const double r = round->predicted[i];
-        if (!std::isfinite(r)) continue;
+        if (!std::isfinite(r) || by_event[i]) continue;
         sum += r;
         sum2 += r * r;
         count += 1;

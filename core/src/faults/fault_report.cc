@@ -94,6 +94,21 @@ std::string FaultReportText(const FaultReport& report) {
           << "\t" << G(r.p_value) << "\n";
     }
   }
+  if (!report.flagged_events.empty()) {
+    out << "\nflagged events (excluded whole): " << report.flagged_events.size()
+        << "\n"
+        << "event\tstatistic\tdof\tp_value\twithout worst\tp_value\t"
+           "lines\n";
+    for (const EventTest& e : report.flagged_events) {
+      out << e.event << "\t" << G(e.statistic) << "\t" << G(e.dof) << "\t"
+          << G(e.p_value) << "\t" << G(e.remainder) << "\t"
+          << G(e.remainder_p_value) << "\t";
+      for (size_t k = 0; k < e.lines.size(); ++k) {
+        out << (k ? "," : "") << e.lines[k];
+      }
+      out << "\n";
+    }
+  }
   if (!report.untestable.empty()) {
     out << "\nuntestable observations (redundancy too low to test): "
         << report.untestable.size() << "\n";
@@ -125,6 +140,7 @@ std::string FaultReportJson(const FaultReport& report) {
       if (!r.event.empty()) jr["event"] = r.event;
       jr["statistic"] = Number(r.statistic);
       jr["p_value"] = Number(r.p_value);
+      if (r.dof > 0) jr["dof"] = r.dof;
     }
     rounds.push_back(jr);
   }
@@ -147,6 +163,18 @@ std::string FaultReportJson(const FaultReport& report) {
     readings.push_back(ReadingJson(r));
   }
   j["flagged_observations"] = readings;
+  Json events = Json::array();
+  for (const EventTest& e : report.flagged_events) {
+    events.push_back({{"event", e.event},
+                      {"lines", e.lines},
+                      {"devices", e.devices},
+                      {"statistic", Number(e.statistic)},
+                      {"dof", Number(e.dof)},
+                      {"p_value", Number(e.p_value)},
+                      {"remainder", Number(e.remainder)},
+                      {"remainder_p_value", Number(e.remainder_p_value)}});
+  }
+  j["flagged_events"] = events;
   Json untestable = Json::array();
   for (const ReadingTest& r : report.untestable) {
     untestable.push_back(ReadingJson(r));
