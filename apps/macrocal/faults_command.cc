@@ -5,6 +5,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "constraint_flags.h"
+#include "fault_flags.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/faults.h"
 #include "macrocal/output_paths.h"
@@ -19,8 +20,7 @@ struct FaultsArgs {
   std::string input;
   std::string output = "-";
   std::string format = "text";
-  double alpha = 0.01;
-  int max_rounds = 50;
+  FaultFlags faults;
   ConstraintFlags constraints;
 };
 
@@ -51,10 +51,8 @@ int RunFaults(const FaultsArgs& args) {
     return Fail(cmd, s);
   }
   request.constraints = c;
-  FaultOptions fo;
-  fo.alpha = args.alpha;
-  fo.max_rounds = args.max_rounds;
-  Result<FaultReport> report = DetectFaults(*args.registry, request, fo);
+  Result<FaultReport> report =
+      DetectFaults(*args.registry, request, args.faults.options);
   if (!report.ok()) return Fail(cmd, report.status());
   const std::string content = args.format == "json" ? FaultReportJson(*report)
                                                     : FaultReportText(*report);
@@ -83,12 +81,7 @@ void AddFaultsCommand(CLI::App& app, const CommandLine& line, Action* run) {
       ->capture_default_str();
   cmd->add_option("--format", args->format, "text or json")
       ->capture_default_str();
-  cmd->add_option("--alpha", args->alpha,
-                  "family-wise false-alarm rate of each family of tests "
-                  "(global; readings; devices)")
-      ->capture_default_str();
-  cmd->add_option("--max-rounds", args->max_rounds, "exclusions at most")
-      ->capture_default_str();
+  args->faults.Add(cmd);
   args->constraints.Add(cmd, /*estimates=*/false);
   args->model = AddNamedModelFlags(cmd, line.argc, line.argv, *line.registry,
                                    &args->model_flags);

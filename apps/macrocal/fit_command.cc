@@ -5,7 +5,9 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "constraint_flags.h"
+#include "fault_flags.h"
 #include "macrocal/atomic_file.h"
+#include "macrocal/faults.h"
 #include "macrocal/fit_report.h"
 #include "macrocal/fit_request.h"
 #include "macrocal/number_format.h"
@@ -30,6 +32,8 @@ struct FitArgs {
   std::string residuals;
   std::string aggregate = "none";
   ConstraintFlags constraints;
+  bool exclude_faults = false;
+  FaultFlags faults;
 };
 
 int RunFit(const FitArgs& args) {
@@ -74,6 +78,7 @@ int RunFit(const FitArgs& args) {
   Result<Aggregation> aggregation = ParseAggregation(args.aggregate);
   if (!aggregation.ok()) return Fail(cmd, aggregation.status());
   request.aggregate = *aggregation;
+  if (args.exclude_faults) request.exclude_faults = args.faults.options;
   if (*aggregation != Aggregation::kNone && !args.residuals.empty()) {
     return Fail(cmd, InvalidArgument("--residuals lists input rows; it cannot "
                                      "be combined with --aggregate"));
@@ -120,6 +125,10 @@ int RunFit(const FitArgs& args) {
               << "; RMS residual "
               << FormatShortest(fit->result.statistics.rms_residual) << " "
               << fit->model.residual_unit() << " -> " << args.output << "\n";
+    if (fit->faults) {
+      std::cerr << "macrocal fit: " << ExcludedFaultsSummary(*fit->faults)
+                << "\n";
+    }
     for (const std::string& note : fit->result.notes) {
       std::cerr << "macrocal fit: note: " << note << "\n";
     }
@@ -172,6 +181,12 @@ void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run) {
                   "per directed pair and known answer)")
       ->capture_default_str();
   args->constraints.Add(cmd);
+  CLI::Option* exclude = cmd->add_flag(
+      "--exclude-faults", args->exclude_faults,
+      "detect faults first (as `faults` does, same options; no priors, no "
+      "--aggregate) and fit without the readings excluded; the parameter "
+      "file lists them");
+  args->faults.Add(cmd, exclude);
   // The model's own flags last: the command's flags keep their names.
   args->model = AddNamedModelFlags(cmd, line.argc, line.argv, *line.registry,
                                    &args->model_flags);

@@ -8,13 +8,13 @@ std::vector<std::vector<int64_t>> EventObservations::ByEvent() const {
   return by;
 }
 
-EventObservations EventObservations::SubsetOfEvents(
-    const std::vector<uint8_t>& event_mask) const {
+EventObservations EventObservations::Subset(
+    const std::vector<uint8_t>& mask) const {
   EventObservations out;
   out.devices = devices;
   out.event_ids = event_ids;
   for (int64_t i = 0; i < size(); ++i) {
-    if (!event_mask[event[i]]) continue;
+    if (!mask[i]) continue;
     out.event.push_back(event[i]);
     out.device.push_back(device[i]);
     out.value.push_back(value[i]);
@@ -25,6 +25,13 @@ EventObservations EventObservations::SubsetOfEvents(
     out.input_row.push_back(input_row[i]);
   }
   return out;
+}
+
+EventObservations EventObservations::SubsetOfEvents(
+    const std::vector<uint8_t>& event_mask) const {
+  std::vector<uint8_t> mask(event.size());
+  for (int64_t i = 0; i < size(); ++i) mask[i] = event_mask[event[i]];
+  return Subset(mask);
 }
 
 }  // namespace macrocal

@@ -5,6 +5,7 @@
 #include <map>
 #include <sstream>
 
+#include "macrocal/faults.h"
 #include "macrocal/number_format.h"
 #include "macrocal/observation_graph.h"
 
@@ -130,6 +131,15 @@ std::string FitReportText(const FitOutcome& fit) {
     out << fit.data.size() << " observations, " << devices.size() << " devices";
   }
   out << "\n";
+  if (fit.faults) {
+    out << ExcludedFaultsSummary(*fit.faults) << "\n";
+    for (const DeviceTest& d : fit.faults->flagged_devices) {
+      out << "  flagged " << d.role << " " << d.id << ": " << d.kind << "\n";
+    }
+    for (const std::string& note : fit.faults->notes) {
+      out << "  fault detection: " << note << "\n";
+    }
+  }
   for (const std::string& stage : r.stages) out << "  stage: " << stage << "\n";
   out << "gauge " << ToString(r.gauge_policy) << ":";
   if (r.gauge.empty()) out << " none needed";
@@ -245,7 +255,9 @@ ParameterReport FitParameterReport(const FitOutcome& fit) {
 }
 
 nlohmann::json FitParametersJson(const FitOutcome& fit) {
-  return ParametersToJson(FitParameterReport(fit));
+  nlohmann::json j = ParametersToJson(FitParameterReport(fit));
+  if (fit.faults) j["excluded"] = ExcludedFaultsJson(*fit.faults);
+  return j;
 }
 
 std::string FitParametersCsv(const FitOutcome& fit) {

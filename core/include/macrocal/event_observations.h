@@ -45,6 +45,9 @@ struct EventObservations {
   double weight_of(int64_t i) const { return weight.empty() ? 1.0 : weight[i]; }
   // The readings of every event, in input order.
   std::vector<std::vector<int64_t>> ByEvent() const;
+  // The readings with mask[i] != 0; devices and event ids (and so every
+  // index) unchanged.
+  EventObservations Subset(const std::vector<uint8_t>& mask) const;
   // The readings of the events with event_mask[e] != 0; devices and event
   // ids (and so every index) unchanged.
   EventObservations SubsetOfEvents(

@@ -48,21 +48,18 @@
 #define MACROCAL_FAULTS_H_
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "macrocal/dataset.h"
+#include "macrocal/fault_options.h"
 #include "macrocal/fit_request.h"
+#include "macrocal/model_instance.h"
 #include "macrocal/registry.h"
 #include "macrocal/status.h"
 
 namespace macrocal {
-
-struct FaultOptions {
-  double alpha = 0.01;  // family-wise false-alarm rate of each family
-  int max_rounds = 50;  // exclusions at most
-  double min_redundancy = 0.01;
-  int min_readings_for_device = 3;  // excluded readings that flag a device
-};
 
 struct GlobalTest {
   double chi2 = 0;  // Σ w r² / σ²
@@ -139,6 +136,25 @@ struct FaultReport {
 Result<FaultReport> DetectFaults(const Registry& registry,
                                  const FitRequest& request,
                                  const FaultOptions& options);
+
+// The same on observations already read: `model` as created for `data`
+// (event models: with the options from the data, as Fit makes it); the
+// request's calibration options and constraints are used, its input and
+// aggregation are not. Fit uses it for FitRequest::exclude_faults.
+Result<FaultReport> DetectFaults(const ModelInstance& model,
+                                 const Dataset& data, const FitRequest& request,
+                                 const FaultOptions& options);
+
+// What a fit after exclusion (FitRequest::exclude_faults) records of it: the
+// parameter file's "excluded" object, with alpha, final (the global test
+// after exclusion: chi2, dof, p_value, sigma, sigma_source, passed),
+// readings (each excluded reading: line, devices, standardised_residual,
+// p_value, as in the round that excluded it), flagged_devices (id, role,
+// kind) and notes.
+nlohmann::json ExcludedFaultsJson(const FaultReport& report);
+// One sentence of it for the fit's summary: how many readings were
+// excluded, at which lines, and what the global test says after.
+std::string ExcludedFaultsSummary(const FaultReport& report);
 
 // The report for people, and as JSON with the keys global (chi2, dof,
 // p_value, sigma, sigma_source, passed), rounds, flagged_devices (id, role,

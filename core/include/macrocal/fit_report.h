@@ -7,7 +7,10 @@
 //   the notes, the model's own section (ReportSection), and one line per
 //   device with every parameter as value ± σ and its status when not
 //   estimated;
-// - the parameter file (JSON, parameter_file.h) and its CSV form;
+// - the parameter file (JSON, parameter_file.h) and its CSV form; after
+//   fault exclusion the JSON also has "excluded" (ExcludedFaultsJson,
+//   faults.h) and the report says what was excluded; the CSV form has the
+//   values only;
 // - the residuals: every input row with its residual (and robust weight for
 //   pair models), all input columns kept.
 //

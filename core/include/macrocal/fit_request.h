@@ -9,22 +9,34 @@
 // re-create the model with them; aggregate repeated pair observations if
 // asked; add the holds, priors and anchors; fit (Calibrate or
 // CalibrateEvents).
+//
+// Fault exclusion (FitRequest::exclude_faults, faults.h): after reading,
+// DetectFaults runs on the observations with the same model, calibration
+// options and constraints (it takes no priors, and rows are not aggregated
+// first); the fit then leaves out the readings it excluded in the end, as
+// a fit of the file without those rows would (event models take their
+// options from the readings kept), and the outcome carries the report.
 #ifndef MACROCAL_FIT_REQUEST_H_
 #define MACROCAL_FIT_REQUEST_H_
 
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "macrocal/calibration.h"
 #include "macrocal/constraints.h"
 #include "macrocal/dataset.h"
+#include "macrocal/fault_options.h"
 #include "macrocal/model_instance.h"
 #include "macrocal/registry.h"
 #include "macrocal/repeated_observations.h"
 
 namespace macrocal {
+
+struct FaultReport;  // faults.h (which needs FitRequest)
 
 struct FitRequest {
   std::string model;  // empty: the registry's default model
@@ -36,6 +48,8 @@ struct FitRequest {
   bool method_given = false;  // false: the model's default method
   ConstraintSources constraints;
   Aggregation aggregate = Aggregation::kNone;  // pair models only
+  // Set: detect faults first and fit without the readings excluded.
+  std::optional<FaultOptions> exclude_faults;
 };
 
 // What an event fit counts that the pair machinery does not.
@@ -48,15 +62,18 @@ struct EventCounts {
 };
 
 struct FitOutcome {
-  ModelInstance model;  // as fitted (event models: options from the data)
-  Dataset data;         // pairs aggregated when asked
-  int64_t input_rows = 0;
+  ModelInstance model;     // as fitted (event models: options from the data)
+  Dataset data;            // pairs aggregated when asked; without the excluded
+  int64_t input_rows = 0;  // observations read
   bool aggregated = false;
   CalibrationResult result;
   EventCounts events;  // event models
   // Per observation (pairs: per row of data.pairs; events: per reading):
   // residual in the model's residual unit (NaN where not used).
   std::vector<double> residual;
+  // With exclude_faults: the fault report (its indices are those of the
+  // observations read; FaultReport::excluded marks the ones left out).
+  std::shared_ptr<const FaultReport> faults;
 };
 
 Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request);

@@ -27,11 +27,8 @@ namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
-}  // namespace
-
-Result<FaultReport> DetectFaults(const Registry& registry,
-                                 const FitRequest& request,
-                                 const FaultOptions& options) {
+// What every test needs of the request, checked before anything is read.
+Status CheckRequest(const FitRequest& request, const FaultOptions& options) {
   if (!(options.alpha > 0 && options.alpha < 1)) {
     return InvalidArgument(
         "the false-alarm rate alpha must be in (0, 1), got " +
@@ -44,19 +41,39 @@ Result<FaultReport> DetectFaults(const Registry& registry,
         "fault detection does not take priors yet (their rows would change "
         "every leverage)");
   }
-  // The joint least-squares fit in the reference gauge: every test is
-  // gauge-invariant, and the leverages need a fit without free directions.
+  return Status::Ok();
+}
+
+// The joint least-squares fit in the reference gauge: every test is
+// gauge-invariant, and the leverages need a fit without free directions.
+FitRequest TestedFit(const FitRequest& request) {
   FitRequest fit_request = request;
   fit_request.calibration.method = Method::kJoint;
   fit_request.method_given = true;
   fit_request.calibration.gauge = GaugePolicy::kReference;
   fit_request.calibration.loss = Loss::kSquared;
   fit_request.calibration.uncertainty = UncertaintyMode::kOff;
-  Result<FitOutcome> first = Fit(registry, fit_request);
+  fit_request.exclude_faults.reset();
+  return fit_request;
+}
+
+}  // namespace
+
+Result<FaultReport> DetectFaults(const Registry& registry,
+                                 const FitRequest& request,
+                                 const FaultOptions& options) {
+  if (Status s = CheckRequest(request, options); !s.ok()) return s;
+  Result<FitOutcome> first = Fit(registry, TestedFit(request));
   if (!first.ok()) return first.status();
-  const ModelInstance& model = first->model;
-  const Dataset& data = first->data;
-  CalibrationOptions options_used = fit_request.calibration;
+  return DetectFaults(first->model, first->data, request, options);
+}
+
+Result<FaultReport> DetectFaults(const ModelInstance& model,
+                                 const Dataset& data, const FitRequest& request,
+                                 const FaultOptions& options) {
+  if (Status s = CheckRequest(request, options); !s.ok()) return s;
+  CalibrationOptions options_used = TestedFit(request).calibration;
+  if (Status s = options_used.Validate(); !s.ok()) return s;
   if (Status s = AddConstraints(request.constraints, model, data.devices(),
                                 &options_used);
       !s.ok()) {

@@ -17,25 +17,6 @@ namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
-EventObservations SubsetReadings(const EventObservations& obs,
-                                 const std::vector<uint8_t>& keep) {
-  EventObservations out;
-  out.devices = obs.devices;
-  out.event_ids = obs.event_ids;
-  for (int64_t i = 0; i < obs.size(); ++i) {
-    if (!keep[i]) continue;
-    out.event.push_back(obs.event[i]);
-    out.device.push_back(obs.device[i]);
-    out.value.push_back(obs.value[i]);
-    if (obs.has_truth()) out.truth.push_back(obs.truth[i]);
-    if (!obs.weight.empty()) out.weight.push_back(obs.weight[i]);
-    if (!obs.order.empty()) out.order.push_back(obs.order[i]);
-    if (!obs.correction.empty()) out.correction.push_back(obs.correction[i]);
-    out.input_row.push_back(obs.input_row[i]);
-  }
-  return out;
-}
-
 // Residuals of every pair observation (excluded ones too) at `values`.
 std::vector<double> PredictedPairResiduals(const Model& model,
                                            const PairObservations& obs,
@@ -123,7 +104,7 @@ Result<RoundResiduals> FitRound(const ModelInstance& model, const Dataset& data,
     round.predicted =
         PredictedPairResiduals(*model.pair, data.pairs, fit->values);
   } else {
-    const EventObservations subset = SubsetReadings(data.events, keep);
+    const EventObservations subset = data.events.Subset(keep);
     Result<EventFitResult> fit = CalibrateEvents(*model.event, subset, options);
     if (!fit.ok()) return fit.status();
     Result<std::vector<double>> h = faults_internal::EventLeverages(

@@ -3,9 +3,25 @@
 #include <algorithm>
 
 #include "macrocal/event_fit.h"
+#include "macrocal/faults.h"
 #include "macrocal/number_format.h"
 
 namespace macrocal {
+namespace {
+
+// Event models: the model re-created with the options the readings give
+// (a clock's centres).
+Status CompleteOptions(const Registry& registry, const std::string& model_name,
+                       const EventObservations& events, ModelInstance* model) {
+  Result<nlohmann::json> filled = model->event->OptionsFromData(events);
+  if (!filled.ok()) return filled.status();
+  Result<ModelInstance> refit = CreateModel(registry, model_name, *filled);
+  if (!refit.ok()) return refit.status();
+  *model = std::move(refit).value();
+  return Status::Ok();
+}
+
+}  // namespace
 
 Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
   const std::string& model_name =
@@ -17,22 +33,50 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
   if (!request.method_given) options.method = model->plugin->methods.front();
   if (Status s = CheckMethod(*model->plugin, options.method); !s.ok()) return s;
   if (Status s = options.Validate(); !s.ok()) return s;
+  if (request.exclude_faults && request.aggregate != Aggregation::kNone) {
+    return InvalidArgument(
+        "fault exclusion leaves out input rows; it cannot be combined with "
+        "aggregating repeated measurements");
+  }
   DatasetOptions read;
-  // Pair models fit to their known answers; for event models a truth is
-  // for evaluation only.
-  read.require_truth = model->kind() == ObservationKind::kPairs &&
-                       options.method != Method::kNone;
+  // Pair models fit to their known answers (so does fault detection); for
+  // event models a truth is for evaluation only.
+  read.require_truth =
+      model->kind() == ObservationKind::kPairs &&
+      (options.method != Method::kNone || request.exclude_faults.has_value());
   Result<Dataset> data = ReadDataset(*model, request.input, read);
   if (!data.ok()) return data.status();
   FitOutcome out;
   out.input_rows = data->size();
   if (model->kind() == ObservationKind::kEvents) {
-    // Complete the options from the data and re-create the model.
-    Result<nlohmann::json> filled = model->event->OptionsFromData(data->events);
-    if (!filled.ok()) return filled.status();
-    Result<ModelInstance> refit = CreateModel(registry, model_name, *filled);
-    if (!refit.ok()) return refit.status();
-    model = std::move(refit);
+    if (Status s = CompleteOptions(registry, model_name, data->events, &*model);
+        !s.ok()) {
+      return s;
+    }
+  }
+  if (request.exclude_faults) {
+    Result<FaultReport> report =
+        DetectFaults(*model, *data, request, *request.exclude_faults);
+    if (!report.ok()) return report.status();
+    std::vector<uint8_t> keep(report->excluded.size());
+    for (size_t i = 0; i < keep.size(); ++i) keep[i] = !report->excluded[i];
+    if (model->kind() == ObservationKind::kPairs) {
+      data->pairs = data->pairs.Subset(keep);
+    } else {
+      // The options from the readings kept, as a fit of the file without
+      // the excluded rows would have them.
+      data->events = data->events.Subset(keep);
+      Result<ModelInstance> fresh =
+          CreateModel(registry, model_name, request.model_options);
+      if (!fresh.ok()) return fresh.status();
+      if (Status s =
+              CompleteOptions(registry, model_name, data->events, &*fresh);
+          !s.ok()) {
+        return s;
+      }
+      model = std::move(fresh);
+    }
+    out.faults = std::make_shared<const FaultReport>(std::move(report).value());
   }
   std::string aggregation_note;
   if (request.aggregate != Aggregation::kNone) {
