@@ -15,9 +15,11 @@ void ConstraintFlags::Add(CLI::App* app, bool estimates) {
                   "parameter file (JSON from fit): hold every device of it "
                   "that is in the observations at its values");
   if (estimates) AddEstimateFlags(app);
-  app->add_flag("--sigma-from-weights", sigma_from_weights,
-                "the weights are inverse variances: do not rescale the "
-                "covariance by chi2/dof (faults: sigma = 1 a priori)");
+  app->add_flag(
+      "--sigma-from-weights", sigma_from_weights,
+      "the weights are inverse variances: do not rescale the "
+      "covariance by chi2/dof (faults, fit --exclude-faults: sigma = 1 a "
+      "priori)");
 }
 
 void ConstraintFlags::AddEstimateFlags(CLI::App* app) {
