@@ -102,6 +102,24 @@ void PluginFlags::Add(CLI::App* app, const std::vector<OptionSpec>& specs,
   }
 }
 
+Result<nlohmann::json> PluginFlags::GivenJson(
+    const std::vector<OptionSpec>& specs, const std::string& owner) const {
+  Result<nlohmann::json> all = ToJson(specs, owner);
+  if (!all.ok()) return all;
+  std::vector<std::string> texts = options_;
+  for (const Flag& f : flags_) {
+    if (f.option != nullptr && f.option->count() > 0) {
+      texts.push_back(f.spec->name + "=");
+    }
+  }
+  nlohmann::json given = nlohmann::json::object();
+  for (const std::string& kv : texts) {
+    const std::string key = kv.substr(0, kv.find('='));
+    if (all->contains(key)) given[key] = (*all)[key];
+  }
+  return given;
+}
+
 Result<nlohmann::json> PluginFlags::ToJson(const std::vector<OptionSpec>& specs,
                                            const std::string& owner) const {
   std::vector<std::string> texts = options_;

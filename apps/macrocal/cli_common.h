@@ -38,6 +38,9 @@ class PluginFlags {
   // The options given, checked against `specs` (unknown keys, types).
   Result<nlohmann::json> ToJson(const std::vector<OptionSpec>& specs,
                                 const std::string& owner) const;
+  // The same, but only the options given (not completed with defaults).
+  Result<nlohmann::json> GivenJson(const std::vector<OptionSpec>& specs,
+                                   const std::string& owner) const;
 
  private:
   struct Flag {

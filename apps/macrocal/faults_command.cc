@@ -22,12 +22,56 @@ struct FaultsArgs {
   double alpha = 0.01;
   int max_rounds = 50;
   ConstraintFlags constraints;
+  std::string params;  // test against this calibration (no refit)
+  bool sigma_from_data = false;
+  CLI::Option* model_option = nullptr;
+  CLI::Option* max_rounds_option = nullptr;
 };
+
+// faults --params FILE: the readings against a calibration fitted before.
+int RunAgainstCalibration(const FaultsArgs& args,
+                          const nlohmann::json& model_options) {
+  const char* cmd = "faults";
+  const ConstraintSources& c = args.constraints.sources;
+  if (!c.hold_specs.empty() || !c.hold_file.empty() || !c.anchors.empty() ||
+      args.max_rounds_option->count() > 0) {
+    return Fail(cmd,
+                InvalidArgument("--params tests against a calibration without "
+                                "refitting: --hold, --hold-file, --anchors and "
+                                "--max-rounds do not apply"));
+  }
+  if (args.sigma_from_data && args.constraints.sigma_from_weights) {
+    return Fail(cmd,
+                InvalidArgument("--sigma-from-data and "
+                                "--sigma-from-weights exclude each other"));
+  }
+  CalibrationTestRequest request;
+  request.params = args.params;
+  request.input = args.input;
+  if (args.model_option->count() > 0) request.model = args.model;
+  request.model_options = model_options;
+  request.sigma = args.constraints.sigma_from_weights
+                      ? NoiseScaleSource::kWeights
+                  : args.sigma_from_data ? NoiseScaleSource::kData
+                                         : NoiseScaleSource::kCalibration;
+  FaultOptions fo;
+  fo.alpha = args.alpha;
+  Result<FaultReport> report =
+      TestAgainstCalibration(*args.registry, request, fo);
+  if (!report.ok()) return Fail(cmd, report.status());
+  const std::string content = args.format == "json" ? FaultReportJson(*report)
+                                                    : FaultReportText(*report);
+  if (Status s = WriteFileAtomically(args.output, content); !s.ok()) {
+    return Fail(cmd, s);
+  }
+  return 0;
+}
 
 int RunFaults(const FaultsArgs& args) {
   const char* cmd = "faults";
   const ConstraintSources& c = args.constraints.sources;
   if (Status s = CheckOutputPaths({{"input", args.input},
+                                   {"--params", args.params},
                                    {"--hold-file", c.hold_file},
                                    {"--prior-file", c.prior_file},
                                    {"--anchors", c.anchors}},
@@ -45,6 +89,18 @@ int RunFaults(const FaultsArgs& args) {
   Result<nlohmann::json> options =
       args.model_flags.ToJson((*plugin)->options, "model '" + args.model + "'");
   if (!options.ok()) return Fail(cmd, options.status());
+  if (!args.params.empty()) {
+    Result<nlohmann::json> given = args.model_flags.GivenJson(
+        (*plugin)->options, "model '" + args.model + "'");
+    if (!given.ok()) return Fail(cmd, given.status());
+    return RunAgainstCalibration(args, *given);
+  }
+  if (args.sigma_from_data) {
+    return Fail(
+        cmd, InvalidArgument("--sigma-from-data goes with --params (without it "
+                             "sigma is estimated from the data unless "
+                             "--sigma-from-weights)"));
+  }
   request.model_options = *options;
   request.input = args.input;
   if (Status s = args.constraints.Apply(&request.calibration); !s.ok()) {
@@ -74,9 +130,11 @@ void AddFaultsCommand(CLI::App& app, const CommandLine& line, Action* run) {
       "faults",
       "flag misbehaving devices and readings from the residuals of the joint "
       "fit (global chi-square test, w-tests, exclusion)");
-  cmd->add_option("--model", args->model,
-                  "the model (macrocal models lists them)")
-      ->capture_default_str();
+  args->model_option =
+      cmd->add_option("--model", args->model,
+                      "the model (macrocal models lists them; with --params: "
+                      "the file's)")
+          ->capture_default_str();
   cmd->add_option("input", args->input, "observations CSV ('-' = stdin)")
       ->required();
   cmd->add_option("-o,--output", args->output, "output file ('-' = stdout)")
@@ -87,8 +145,15 @@ void AddFaultsCommand(CLI::App& app, const CommandLine& line, Action* run) {
                   "family-wise false-alarm rate of each family of tests "
                   "(global; readings; devices)")
       ->capture_default_str();
-  cmd->add_option("--max-rounds", args->max_rounds, "exclusions at most")
-      ->capture_default_str();
+  args->max_rounds_option =
+      cmd->add_option("--max-rounds", args->max_rounds, "exclusions at most")
+          ->capture_default_str();
+  cmd->add_option("--params", args->params,
+                  "test the readings against this calibration (parameter "
+                  "file from fit) without refitting");
+  cmd->add_flag("--sigma-from-data", args->sigma_from_data,
+                "with --params: estimate sigma robustly from the readings "
+                "tested (default: the calibration fit's noise scale)");
   args->constraints.Add(cmd, /*estimates=*/false);
   args->model = AddNamedModelFlags(cmd, line.argc, line.argv, *line.registry,
                                    &args->model_flags);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -203,9 +204,48 @@ std::string FitReportText(const FitOutcome& fit) {
   return out.str();
 }
 
+double FitNoiseScale(const FitOutcome& fit) {
+  std::vector<double> scaled;
+  for (size_t i = 0; i < fit.residual.size(); ++i) {
+    const double r = fit.residual[i];
+    if (!std::isfinite(r)) continue;
+    const int64_t k = static_cast<int64_t>(i);
+    const double w = fit.model.kind() == ObservationKind::kPairs
+                         ? fit.data.pairs.weight_of(k)
+                         : fit.data.events.weight_of(k);
+    scaled.push_back(std::abs(r) * std::sqrt(w));
+  }
+  const int64_t dof = fit.result.statistics.degrees_of_freedom;
+  if (scaled.empty() || dof <= 0) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  // The median, and the MAD of a normal law is 1/1.4826 of its σ; the mean
+  // redundancy of the fitted rows is dof / n.
+  const size_t mid = scaled.size() / 2;
+  std::nth_element(scaled.begin(),
+                   scaled.begin() + static_cast<std::ptrdiff_t>(mid),
+                   scaled.end());
+  double median = scaled[mid];
+  if (scaled.size() % 2 == 0) {
+    median =
+        0.5 * (median + *std::max_element(
+                            scaled.begin(),
+                            scaled.begin() + static_cast<std::ptrdiff_t>(mid)));
+  }
+  return 1.482602218505602 * median *
+         std::sqrt(static_cast<double>(scaled.size()) /
+                   static_cast<double>(dof));
+}
+
 ParameterReport FitParameterReport(const FitOutcome& fit) {
+  const double noise = FitNoiseScale(fit);
+  const nlohmann::json noise_json =
+      std::isfinite(noise) ? nlohmann::json(noise) : nlohmann::json(nullptr);
   if (fit.model.kind() == ObservationKind::kPairs) {
-    return PairParameterReport(*fit.model.pair, fit.data.pairs, fit.result);
+    ParameterReport r =
+        PairParameterReport(*fit.model.pair, fit.data.pairs, fit.result);
+    r.extra_fit = {{"noise_scale", noise_json}};
+    return r;
   }
   const EventObservations& obs = fit.data.events;
   ParameterReport r;
@@ -240,7 +280,8 @@ ParameterReport FitParameterReport(const FitOutcome& fit) {
                  {"events", fit.events.events},
                  {"events_used", fit.events.events_used},
                  {"single_reading_events", fit.events.single_reading_events},
-                 {"pair_rows", fit.events.pair_rows}};
+                 {"pair_rows", fit.events.pair_rows},
+                 {"noise_scale", noise_json}};
   return r;
 }
 

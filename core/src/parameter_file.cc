@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <unordered_map>
+#include <utility>
 
 #include "macrocal/csv_table.h"
 #include "macrocal/device_registry.h"
@@ -334,6 +335,23 @@ Result<ParameterFile> ParseParameterJson(std::string_view text,
         return bad(pat + "/value must be a finite number");
       }
       file.values.value(di, slot) = p["value"].get<double>();
+    }
+  }
+  // Fit statistics are optional (older files have no noise_scale); where
+  // present, the two that `faults --params` reads must be numbers ≥ 0 or
+  // null.
+  if (j.contains("fit")) {
+    if (!j["fit"].is_object()) return bad("/fit must be an object");
+    for (auto [key, out] : {std::pair{"noise_scale", &file.noise_scale},
+                            std::pair{"reduced_chi2", &file.reduced_chi2}}) {
+      if (!j["fit"].contains(key) || j["fit"][key].is_null()) continue;
+      const auto& v = j["fit"][key];
+      if (!v.is_number() || !std::isfinite(v.get<double>()) ||
+          v.get<double>() < 0) {
+        return bad(std::string("/fit/") + key +
+                   " must be a finite number >= 0 or null");
+      }
+      *out = v.get<double>();
     }
   }
   return file;

@@ -1,12 +1,14 @@
 // ParseParameterFile (and what reads its result: CheckParameterFile,
 // AnchorHolds, the model's creation from its options): a file is refused
 // naming it, or read into values that keep their promises (valid, distinct
-// device ids; distinct parameter names; finite values wherever usable);
-// written back as JSON it reads as the same file.
+// device ids; distinct parameter names; finite values wherever usable;
+// the fit's noise figures NaN or finite and >= 0); written back as JSON it
+// reads as the same file.
 #include <cmath>
 #include <set>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "builtin/builtin_plugins.h"
 #include "fuzz/fuzz_support.h"
@@ -45,6 +47,12 @@ nlohmann::json ToJson(const ParameterFile& file) {
     }
     j["devices"].push_back(device);
   }
+  j["fit"] = nlohmann::json::object();
+  if (std::isfinite(file.noise_scale))
+    j["fit"]["noise_scale"] = file.noise_scale;
+  if (std::isfinite(file.reduced_chi2)) {
+    j["fit"]["reduced_chi2"] = file.reduced_chi2;
+  }
   return j;
 }
 
@@ -54,6 +62,13 @@ bool Same(const ParameterFile& a, const ParameterFile& b) {
       a.values.num_devices() != b.values.num_devices() ||
       a.values.num_slots() != b.values.num_slots()) {
     return false;
+  }
+  // The fit's noise figures: NaN (absent) on both sides, or equal.
+  for (auto [x, y] : {std::pair{a.noise_scale, b.noise_scale},
+                      std::pair{a.reduced_chi2, b.reduced_chi2}}) {
+    if (std::isnan(x) != std::isnan(y) || (!std::isnan(x) && x != y)) {
+      return false;
+    }
   }
   for (int32_t d = 0; d < a.values.num_devices(); ++d) {
     for (int s = 0; s < a.values.num_slots(); ++s) {
@@ -91,6 +106,10 @@ void FuzzParameterFile(std::string_view data) {
   for (const std::string& id : file.devices) {
     FUZZ_CHECK(InvalidDeviceId(id) == nullptr,
                "device id " + QuotedForMessage(id) + " accepted");
+  }
+  for (double v : {file.noise_scale, file.reduced_chi2}) {
+    FUZZ_CHECK(std::isnan(v) || (std::isfinite(v) && v >= 0),
+               "a fit noise figure that is not NaN or finite and >= 0");
   }
   for (int32_t d = 0; d < file.values.num_devices(); ++d) {
     for (int s = 0; s < file.values.num_slots(); ++s) {

@@ -48,6 +48,7 @@
 #define MACROCAL_FAULTS_H_
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -115,6 +116,9 @@ struct FaultRound {
 
 struct FaultReport {
   std::string model;
+  // The parameter file the readings were tested against
+  // (TestAgainstCalibration); empty when the calibration was fitted here.
+  std::string calibration;
   std::string unit;  // of residuals and effects
   double alpha = 0;
   double reading_threshold = 0;  // |w| above which a reading is flagged
@@ -140,11 +144,51 @@ Result<FaultReport> DetectFaults(const Registry& registry,
                                  const FitRequest& request,
                                  const FaultOptions& options);
 
+// Testing new readings against a calibration fitted before (`macrocal
+// faults --params FILE`): the model and its parameters come from the
+// parameter file that `fit` wrote, and nothing is refitted. Each reading's
+// residual is against that calibration; its redundancy is 1 for pair models
+// (the reading took no part in the fit) and 1 − w_i / W_e for event models
+// (the event's stimulus is still the weighted mean of its calibrated
+// readings, W_e their weights' sum: a reading alone in its event cannot be
+// tested). The calibration's own uncertainty is left out: exact when it was
+// fitted on many more readings than it has parameters. Degrees of freedom:
+// the readings tested (pairs), readings − events (events). The global test,
+// the w-tests and the device tests are those of DetectFaults, with the same
+// Šidák thresholds; there are no exclusion rounds (nothing is refitted), and
+// a device whose calibration has moved since (a bias the fit would absorb)
+// is seen here. σ, by `sigma`:
+// - kCalibration: the fit's noise scale stored in the file (fit/noise_scale,
+//   fit_report.h FitNoiseScale); for files without it (older versions),
+//   √(fit/reduced_chi2), which faults in the calibration data inflate;
+// - kWeights: 1, the weights being inverse variances;
+// - kData: estimated robustly from the readings tested, as DetectFaults
+//   does (inflated when most of them are faulty).
+// Errors: a file of another model than `model` (when given), model options
+// that disagree with the file's, devices of the readings that the file does
+// not calibrate. Readings that need a parameter the file leaves unidentified
+// are listed as untestable.
+enum class NoiseScaleSource { kCalibration, kWeights, kData };
+
+struct CalibrationTestRequest {
+  std::string params;  // parameter file from `fit` ("-": standard input)
+  std::string input;   // readings to test ("-": standard input)
+  std::string model;   // empty: the file's model; else it must be the file's
+  // Options given: each must agree with the file's (the file's rule).
+  nlohmann::json model_options = nlohmann::json::object();
+  NoiseScaleSource sigma = NoiseScaleSource::kCalibration;
+};
+
+Result<FaultReport> TestAgainstCalibration(
+    const Registry& registry, const CalibrationTestRequest& request,
+    const FaultOptions& options);
+
 // The report for people, and as JSON with the keys global (chi2, dof,
 // p_value, sigma, sigma_source, passed), rounds, flagged_devices (id, role,
 // kind, statistic, readings, p_value, effect, unit) and
 // flagged_observations (line, devices, residual, standardised_residual,
-// redundancy, p_value), untestable, notes.
+// redundancy, p_value), untestable, notes; and calibration, the parameter
+// file tested against, when there is one.
 std::string FaultReportText(const FaultReport& report);
 std::string FaultReportJson(const FaultReport& report);
 

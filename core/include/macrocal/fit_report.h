@@ -33,8 +33,14 @@ nlohmann::json FitParametersJson(const FitOutcome& fit);
 std::string FitParametersCsv(const FitOutcome& fit);
 // kInvalidArgument after aggregation (rows are no longer the input's).
 Result<std::string> FitResidualsCsv(const FitOutcome& fit);
-// The parameter-file content of a fit, for either kind of model.
+// The parameter-file content of a fit, for either kind of model; its "fit"
+// section carries FitNoiseScale as noise_scale.
 ParameterReport FitParameterReport(const FitOutcome& fit);
+// The fit's robust noise scale of √w × residual (the residual unit when
+// every weight is 1): 1.4826 × the median |√w_i r_i| over the fitted rows ×
+// √(n / dof), the mean redundancy of the rows being dof / n; NaN without
+// degrees of freedom. What `faults --params` takes as σ by default.
+double FitNoiseScale(const FitOutcome& fit);
 
 // The gauge lines of the report, one per kind of component (see above),
 // each starting with two spaces and without a line break.

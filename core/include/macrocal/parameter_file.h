@@ -4,11 +4,13 @@
 // and its options, the method, the gauge in force per connected component,
 // the parameter declarations (name, unit, default, role), one object per
 // device with every parameter's value and status (value null when the data
-// cannot identify it), and fit statistics. docs/input-format.md describes it.
-// The CSV form is long: device,parameter,value,unit,status.
+// cannot identify it), and fit statistics (with the fit's noise scale, which
+// `faults --params` tests new readings against). docs/input-format.md describes
+// it. The CSV form is long: device,parameter,value,unit,status.
 #ifndef MACROCAL_PARAMETER_FILE_H_
 #define MACROCAL_PARAMETER_FILE_H_
 
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -58,6 +60,12 @@ struct ParameterFile {
   std::vector<std::string> parameter_names;
   std::vector<std::string> devices;
   ParameterValues values;  // indexed like `devices`, slots as the model's
+  // The noise scale of the fit (/fit/noise_scale: 1.4826 × the median
+  // |√w × residual| × √(observations / dof), in the residual unit × √w) and
+  // its χ²/dof (/fit/reduced_chi2); NaN where the file has none (files of
+  // older versions have no noise_scale).
+  double noise_scale = std::numeric_limits<double>::quiet_NaN();
+  double reduced_chi2 = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Reads and validates a parameter file written by ParametersToJson; every

@@ -53,6 +53,10 @@ std::string FaultReportText(const FaultReport& report) {
   out << "fault detection, model " << report.model << ", "
       << report.observations << " observations, alpha " << G(report.alpha)
       << " (family-wise, per family of tests)\n";
+  if (!report.calibration.empty()) {
+    out << "tested against the calibration in " << report.calibration
+        << " (not refitted: no exclusion rounds)\n";
+  }
   GlobalLine("global test", report.initial, out);
   if (report.rounds.size() > 1)
     GlobalLine("after exclusion", report.final_test, out);
@@ -109,6 +113,7 @@ std::string FaultReportText(const FaultReport& report) {
 std::string FaultReportJson(const FaultReport& report) {
   Json j;
   j["model"] = report.model;
+  if (!report.calibration.empty()) j["calibration"] = report.calibration;
   j["unit"] = report.unit;
   j["alpha"] = report.alpha;
   j["observations"] = report.observations;

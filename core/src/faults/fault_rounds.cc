@@ -36,7 +36,8 @@ EventObservations SubsetReadings(const EventObservations& obs,
   return out;
 }
 
-// Residuals of every pair observation (excluded ones too) at `values`.
+}  // namespace
+
 std::vector<double> PredictedPairResiduals(const Model& model,
                                            const PairObservations& obs,
                                            const ParameterValues& values) {
@@ -61,8 +62,6 @@ std::vector<double> PredictedPairResiduals(const Model& model,
   return out;
 }
 
-// Every reading's calibrated value at `values` minus its event's estimated
-// stimulus (the weighted mean of the kept readings of the event).
 std::vector<double> PredictedReadingResiduals(const EventModel& model,
                                               const EventObservations& obs,
                                               const std::vector<uint8_t>& keep,
@@ -87,8 +86,6 @@ std::vector<double> PredictedReadingResiduals(const EventModel& model,
   }
   return out;
 }
-
-}  // namespace
 
 // The fit of one round on the observations not excluded, spread back over
 // the dataset's indices.

@@ -1,7 +1,7 @@
 // The rounds of fault detection (internal to core/src/faults): one fit on
 // the observations not excluded, spread back over the dataset, and what the
-// tests need of the data (device roles, raw readings, stuck devices, the
-// record of one reading).
+// tests need of the data (residuals at given parameters, device roles, raw
+// readings, stuck devices, the record of one reading).
 #ifndef MACROCAL_CORE_SRC_FAULTS_FAULT_ROUNDS_H_
 #define MACROCAL_CORE_SRC_FAULTS_FAULT_ROUNDS_H_
 
@@ -23,6 +23,19 @@ namespace macrocal::faults_internal {
 Result<RoundResiduals> FitRound(const ModelInstance& model, const Dataset& data,
                                 const std::vector<uint8_t>& excluded,
                                 const CalibrationOptions& options);
+
+// Residuals (prediction − target, model units) of every pair observation at
+// `values`; NaN where a parameter it needs is not usable.
+std::vector<double> PredictedPairResiduals(const Model& model,
+                                           const PairObservations& obs,
+                                           const ParameterValues& values);
+// Every reading's calibrated value at `values` minus its event's estimated
+// stimulus (the weighted mean of the calibrated readings of the event that
+// `keep` keeps); NaN where the reading has no calibrated value.
+std::vector<double> PredictedReadingResiduals(const EventModel& model,
+                                              const EventObservations& obs,
+                                              const std::vector<uint8_t>& keep,
+                                              const ParameterValues& values);
 
 // Every device in every role it plays.
 std::vector<DeviceRole> DeviceRoles(const Dataset& data);
