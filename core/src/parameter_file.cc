@@ -338,12 +338,14 @@ Result<ParameterFile> ParseParameterJson(std::string_view text,
     }
   }
   // Fit statistics are optional (older files have no noise_scale); where
-  // present, the two that `faults --params` reads must be numbers ≥ 0 or
+  // present, those that `faults --params` reads must be numbers ≥ 0 or
   // null.
   if (j.contains("fit")) {
     if (!j["fit"].is_object()) return bad("/fit must be an object");
     for (auto [key, out] : {std::pair{"noise_scale", &file.noise_scale},
-                            std::pair{"reduced_chi2", &file.reduced_chi2}}) {
+                            std::pair{"reduced_chi2", &file.reduced_chi2},
+                            std::pair{"observations", &file.fit_observations},
+                            std::pair{"unknowns", &file.fit_unknowns}}) {
       if (!j["fit"].contains(key) || j["fit"][key].is_null()) continue;
       const auto& v = j["fit"][key];
       if (!v.is_number() || !std::isfinite(v.get<double>()) ||

@@ -2,7 +2,8 @@
 // (TestAgainstCalibration, faults.h) with the test models: a reading shifted
 // by 10 σ is flagged against a known calibration and fresh readings are
 // clean; σ from the file (and its fallback for older files), the weights or
-// the readings; event redundancies 1 − w/W_e; a file of another model,
+// the readings; a note on what a small calibration's uncertainty costs;
+// event redundancies 1 − w/W_e; a file of another model,
 // devices the file lacks and conflicting options are errors.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -158,6 +159,23 @@ TEST_F(FaultsAgainstCalibration, FreshReadingsAreCleanAndAShiftedOneIsFlagged) {
   EXPECT_EQ(a->initial.sigma, 1.0);
   ASSERT_EQ(a->flagged_observations.size(), 1u);
   EXPECT_EQ(a->flagged_observations[0].line, 42);
+}
+
+TEST_F(FaultsAgainstCalibration, ASmallCalibrationSaysWhatItsUncertaintyCosts) {
+  // 4 scales on 40 readings: new residuals' variance ≈ 1.1 × σ² on average.
+  Result<FaultReport> small =
+      Test(Calibrate("test-scale", Scales(4, 10, 1)), Scales(4, 30, 7),
+           NoiseScaleSource::kCalibration);
+  ASSERT_TRUE(small.ok()) << small.status().message();
+  EXPECT_THAT(small->notes,
+              ::testing::Contains(HasSubstr("larger by about 1.1 on average")));
+  // 4 on 400: below the 2 % that deserves a note.
+  Result<FaultReport> large =
+      Test(Calibrate("test-scale", Scales(4, 100, 1)), Scales(4, 30, 7),
+           NoiseScaleSource::kCalibration);
+  ASSERT_TRUE(large.ok()) << large.status().message();
+  EXPECT_THAT(large->notes,
+              ::testing::Not(::testing::Contains(HasSubstr("larger by"))));
 }
 
 TEST_F(FaultsAgainstCalibration, ADeviceWhoseCalibrationMovedIsABias) {

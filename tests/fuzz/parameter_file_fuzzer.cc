@@ -53,6 +53,12 @@ nlohmann::json ToJson(const ParameterFile& file) {
   if (std::isfinite(file.reduced_chi2)) {
     j["fit"]["reduced_chi2"] = file.reduced_chi2;
   }
+  if (std::isfinite(file.fit_observations)) {
+    j["fit"]["observations"] = file.fit_observations;
+  }
+  if (std::isfinite(file.fit_unknowns)) {
+    j["fit"]["unknowns"] = file.fit_unknowns;
+  }
   return j;
 }
 
@@ -65,7 +71,9 @@ bool Same(const ParameterFile& a, const ParameterFile& b) {
   }
   // The fit's noise figures: NaN (absent) on both sides, or equal.
   for (auto [x, y] : {std::pair{a.noise_scale, b.noise_scale},
-                      std::pair{a.reduced_chi2, b.reduced_chi2}}) {
+                      std::pair{a.reduced_chi2, b.reduced_chi2},
+                      std::pair{a.fit_observations, b.fit_observations},
+                      std::pair{a.fit_unknowns, b.fit_unknowns}}) {
     if (std::isnan(x) != std::isnan(y) || (!std::isnan(x) && x != y)) {
       return false;
     }
@@ -107,7 +115,8 @@ void FuzzParameterFile(std::string_view data) {
     FUZZ_CHECK(InvalidDeviceId(id) == nullptr,
                "device id " + QuotedForMessage(id) + " accepted");
   }
-  for (double v : {file.noise_scale, file.reduced_chi2}) {
+  for (double v : {file.noise_scale, file.reduced_chi2, file.fit_observations,
+                   file.fit_unknowns}) {
     FUZZ_CHECK(std::isnan(v) || (std::isfinite(v) && v >= 0),
                "a fit noise figure that is not NaN or finite and >= 0");
   }

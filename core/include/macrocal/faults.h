@@ -152,12 +152,13 @@ Result<FaultReport> DetectFaults(const Registry& registry,
 // (the event's stimulus is still the weighted mean of its calibrated
 // readings, W_e their weights' sum: a reading alone in its event cannot be
 // tested). The calibration's own uncertainty is left out: exact when it was
-// fitted on many more readings than it has parameters. Degrees of freedom:
-// the readings tested (pairs), readings − events (events). The global test,
-// the w-tests and the device tests are those of DetectFaults, with the same
-// Šidák thresholds; there are no exclusion rounds (nothing is refitted), and
-// a device whose calibration has moved since (a bias the fit would absorb)
-// is seen here. σ, by `sigma`:
+// fitted on many more readings than it has parameters (a note gives the
+// mean variance factor 1 + unknowns / observations of its fit above 1.02).
+// Degrees of freedom: the readings tested (pairs), readings − events (events).
+// The global test, the w-tests and the device tests are those of DetectFaults,
+// with the same Šidák thresholds; there are no exclusion rounds (nothing is
+// refitted), and a device whose calibration has moved since (a bias the fit
+// would absorb) is seen here. σ, by `sigma`:
 // - kCalibration: the fit's noise scale stored in the file (fit/noise_scale,
 //   fit_report.h FitNoiseScale); for files without it (older versions),
 //   √(fit/reduced_chi2), which faults in the calibration data inflate;

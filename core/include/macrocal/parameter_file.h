@@ -66,6 +66,10 @@ struct ParameterFile {
   // older versions have no noise_scale).
   double noise_scale = std::numeric_limits<double>::quiet_NaN();
   double reduced_chi2 = std::numeric_limits<double>::quiet_NaN();
+  // The fit's rows and unknowns (/fit/observations, /fit/unknowns); NaN
+  // where absent.
+  double fit_observations = std::numeric_limits<double>::quiet_NaN();
+  double fit_unknowns = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Reads and validates a parameter file written by ParametersToJson; every

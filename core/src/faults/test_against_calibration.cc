@@ -233,6 +233,19 @@ Result<FaultReport> TestAgainstCalibration(
       ", not refitted: each reading's residual is against that calibration, "
       "there are no exclusion rounds, and the calibration's own uncertainty "
       "is left out");
+  // What leaving the calibration's uncertainty out costs: on average over
+  // readings like its own, a new residual's variance is larger by
+  // 1 + unknowns / observations of its fit.
+  if (std::isfinite(file->fit_unknowns) && file->fit_observations > 0 &&
+      file->fit_unknowns / file->fit_observations > 0.02) {
+    report.notes.push_back(
+        "the calibration fitted " + FormatShortest(file->fit_unknowns) +
+        " unknowns on " + FormatShortest(file->fit_observations) +
+        " observations: its own uncertainty makes a new reading's residual "
+        "variance larger by about " +
+        FormatSignificant(1 + file->fit_unknowns / file->fit_observations, 3) +
+        " on average, which these tests leave out (they flag too readily)");
+  }
   if (unidentified > 0) {
     report.notes.push_back(
         std::to_string(unidentified) + " reading(s) need a parameter that " +
