@@ -11,6 +11,7 @@ void FaultFlags::Add(CLI::App* app, CLI::Option* needs) {
   CLI::Option* rounds =
       app->add_option("--max-rounds", options.max_rounds, "exclusions at most")
           ->capture_default_str();
+  max_rounds_option = rounds;
   if (needs != nullptr) {
     alpha->needs(needs);
     rounds->needs(needs);

@@ -17,6 +17,7 @@ namespace macrocal::cli {
 
 struct FaultFlags {
   FaultOptions options;
+  CLI::Option* max_rounds_option = nullptr;  // set by Add
 
   // Adds the flags to `app`; with `needs`, each of them requires it (fit:
   // --exclude-faults).

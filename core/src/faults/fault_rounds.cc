@@ -17,7 +17,8 @@ namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
-// Residuals of every pair observation (excluded ones too) at `values`.
+}  // namespace
+
 std::vector<double> PredictedPairResiduals(const Model& model,
                                            const PairObservations& obs,
                                            const ParameterValues& values) {
@@ -42,8 +43,6 @@ std::vector<double> PredictedPairResiduals(const Model& model,
   return out;
 }
 
-// Every reading's calibrated value at `values` minus its event's estimated
-// stimulus (the weighted mean of the kept readings of the event).
 std::vector<double> PredictedReadingResiduals(const EventModel& model,
                                               const EventObservations& obs,
                                               const std::vector<uint8_t>& keep,
@@ -68,8 +67,6 @@ std::vector<double> PredictedReadingResiduals(const EventModel& model,
   }
   return out;
 }
-
-}  // namespace
 
 // The fit of one round on the observations not excluded, spread back over
 // the dataset's indices.
