@@ -144,7 +144,12 @@ DeviceTest TestDeviceRole(const DeviceRole& role, const RoundResiduals& round,
   double rms = 0;
   for (double v : r) rms += v * v / n;
   rms = std::sqrt(rms);
-  if (stuck) {
+  // Pair models: a role whose every reading is the same value while its
+  // partners and references vary (event models find it before any test).
+  const bool constant =
+      x.size() >= 3 && !raw.empty() &&
+      std::all_of(x.begin(), x.end(), [&](double v) { return v == x[0]; });
+  if (stuck || constant) {
     d.kind = "stuck";
     d.effect = mean_r;
   } else if (top >= kOneSided && top_t > 0.5 * t && one_sided &&
