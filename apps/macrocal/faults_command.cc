@@ -27,6 +27,17 @@ struct FaultsArgs {
   CLI::Option* model_option = nullptr;
 };
 
+// The report, text or JSON, to -o; the exit code.
+int WriteReport(const FaultsArgs& args, const Result<FaultReport>& report) {
+  if (!report.ok()) return Fail("faults", report.status());
+  const std::string content = args.format == "json" ? FaultReportJson(*report)
+                                                    : FaultReportText(*report);
+  if (Status s = WriteFileAtomically(args.output, content); !s.ok()) {
+    return Fail("faults", s);
+  }
+  return 0;
+}
+
 // faults --params FILE: the readings against a calibration fitted before.
 int RunAgainstCalibration(const FaultsArgs& args,
                           const nlohmann::json& model_options) {
@@ -55,13 +66,7 @@ int RunAgainstCalibration(const FaultsArgs& args,
                                          : NoiseScaleSource::kCalibration;
   Result<FaultReport> report =
       TestAgainstCalibration(*args.registry, request, args.faults.options);
-  if (!report.ok()) return Fail(cmd, report.status());
-  const std::string content = args.format == "json" ? FaultReportJson(*report)
-                                                    : FaultReportText(*report);
-  if (Status s = WriteFileAtomically(args.output, content); !s.ok()) {
-    return Fail(cmd, s);
-  }
-  return 0;
+  return WriteReport(args, report);
 }
 
 int RunFaults(const FaultsArgs& args) {
@@ -106,13 +111,7 @@ int RunFaults(const FaultsArgs& args) {
   request.constraints = c;
   Result<FaultReport> report =
       DetectFaults(*args.registry, request, args.faults.options);
-  if (!report.ok()) return Fail(cmd, report.status());
-  const std::string content = args.format == "json" ? FaultReportJson(*report)
-                                                    : FaultReportText(*report);
-  if (Status s = WriteFileAtomically(args.output, content); !s.ok()) {
-    return Fail(cmd, s);
-  }
-  return 0;
+  return WriteReport(args, report);
 }
 
 }  // namespace
