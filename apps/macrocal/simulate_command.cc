@@ -37,7 +37,7 @@ int RunSimulate(const SimulateArgs& args) {
       args.layout_flags.ToJson((*plugin)->options, "simulate " + args.layout);
   if (!options.ok()) return Fail(cmd, options.status());
   Result<nlohmann::json> faults =
-      args.fault_flags.ToJson(FaultInjectionOptions(), "fault injection");
+      args.fault_flags.GivenJson(FaultInjectionOptions(), "fault injection");
   if (!faults.ok()) return Fail(cmd, faults.status());
   Result<Simulated> sim =
       Simulate(*args.registry, args.layout, *options, *faults);

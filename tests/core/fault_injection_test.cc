@@ -236,6 +236,8 @@ TEST(FaultInjection, BadRequestsAreErrors) {
       {&timed, {{"fault", "bias"}, {"fault_size", -1.0}}, "positive"},
       {&timed, {{"fault", "sideways"}}, "sideways"},
       {&silent, {{"fault", "bias"}}, "without noise"},
+      {&timed, {{"fault_size", 3.0}}, "without a fault kind"},
+      {&timed, {{"fault", "none"}, {"fault_count", 2}}, "fault_count"},
   };
   for (const Case& c : cases) {
     Result<Simulated> s =

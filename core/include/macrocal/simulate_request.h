@@ -13,7 +13,7 @@
 namespace macrocal {
 
 // `fault_options`: checked against FaultInjectionOptions(); empty or null
-// injects nothing.
+// injects nothing; options without a `fault` kind are an error.
 Result<Simulated> Simulate(const Registry& registry, const std::string& layout,
                            const nlohmann::json& options,
                            const nlohmann::json& fault_options = {});

@@ -227,10 +227,10 @@ Result<FaultReport> DetectFaults(const ModelInstance& model,
         ChooseEvent(event_tests, data, worst, reading_rejects, tests);
     if (!reading_rejects && event == nullptr) {
       report.notes.push_back(
-          "the global test fails but no single reading's w-test rejects " +
+          "the global test fails but no single reading's w-test rejects" +
           std::string(event_tests.events.empty()
                           ? ""
-                          : "(nor any event's test beyond its worst "
+                          : " (nor any event's test beyond its worst "
                             "reading)") +
           ": the noise may be larger than the weights say, or spread over "
           "many readings");

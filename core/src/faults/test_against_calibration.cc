@@ -233,6 +233,17 @@ Result<FaultReport> TestAgainstCalibration(
       ", not refitted: each reading's residual is against that calibration, "
       "there are no exclusion rounds, and the calibration's own uncertainty "
       "is left out");
+  if (data.kind == ObservationKind::kEvents) {
+    // The events' stimuli are estimated from the readings tested: a faulty
+    // reading moves the residuals of the others in its event by w_i / W_e
+    // of its error (docs/faults.md).
+    report.notes.push_back(
+        "each event's stimulus is the mean of the readings tested, so a "
+        "faulty reading moves the residuals of the other readings of its "
+        "event too, and a device that steps or drifts can make the devices "
+        "it shares events with look noisy; faults without --params (which "
+        "excludes and refits) tells them apart");
+  }
   // What leaving the calibration's uncertainty out costs: on average over
   // readings like its own, a new residual's variance is larger by
   // 1 + unknowns / observations of its fit.

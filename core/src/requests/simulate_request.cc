@@ -12,6 +12,19 @@ Result<Simulated> Simulate(const Registry& registry, const std::string& layout,
   Result<nlohmann::json> checked =
       CheckOptions((*plugin)->options, options, "simulate " + layout);
   if (!checked.ok()) return checked.status();
+  // Fault options given without a kind would be silently unused.
+  if (fault_options.is_object() && !fault_options.empty() &&
+      (!fault_options.contains("fault") || fault_options["fault"] == "none")) {
+    std::string given;
+    for (const auto& [key, value] : fault_options.items()) {
+      if (key == "fault") continue;
+      given += (given.empty() ? "" : ", ") + key;
+    }
+    if (!given.empty()) {
+      return InvalidArgument("fault options (" + given +
+                             ") without a fault kind: give --fault KIND");
+    }
+  }
   Result<nlohmann::json> fault_checked = CheckOptions(
       FaultInjectionOptions(),
       fault_options.is_null() ? nlohmann::json::object() : fault_options,
