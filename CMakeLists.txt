@@ -57,6 +57,17 @@ target_include_directories(SuiteSparse::CHOLMOD SYSTEM INTERFACE ${CHOLMOD_INCLU
 target_link_libraries(SuiteSparse::CHOLMOD INTERFACE ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY}
                       ${METIS_LIBRARY} ${CMAKE_DL_LIBS})
 
+# hypre (libhypre-dev, built on Open MPI): BoomerAMG for the iterative
+# solver at scale. Debian ships no CMake config for it.
+# Only the C API is used (its C++ bindings are skipped).
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI REQUIRED COMPONENTS CXX)
+find_path(HYPRE_INCLUDE_DIR HYPRE.h PATH_SUFFIXES hypre REQUIRED)
+find_library(HYPRE_LIBRARY HYPRE REQUIRED)
+add_library(HYPRE::HYPRE INTERFACE IMPORTED)
+target_include_directories(HYPRE::HYPRE SYSTEM INTERFACE ${HYPRE_INCLUDE_DIR})
+target_link_libraries(HYPRE::HYPRE INTERFACE ${HYPRE_LIBRARY} MPI::MPI_CXX)
+
 add_subdirectory(core)
 add_subdirectory(plugins)
 add_subdirectory(apps)

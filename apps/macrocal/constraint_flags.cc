@@ -34,12 +34,25 @@ void ConstraintFlags::AddEstimateFlags(CLI::App* app) {
                   "standard errors: auto (unless the problem is very large), "
                   "on or off")
       ->capture_default_str();
+  app->add_option("--solver", solver,
+                  "linear solver: auto (direct sparse Cholesky below 200000 "
+                  "unknowns, AMG-preconditioned conjugate gradients above), "
+                  "direct or iterative")
+      ->capture_default_str();
+  app->add_option("--solver-tolerance", solver_tolerance,
+                  "iterative solver: relative residual of the normal "
+                  "equations at which it stops")
+      ->capture_default_str();
 }
 
 Status ConstraintFlags::Apply(CalibrationOptions* options) const {
   Result<UncertaintyMode> mode = ParseUncertaintyMode(uncertainty);
   if (!mode.ok()) return mode.status();
   options->uncertainty = *mode;
+  Result<LinearSolver> chosen = ParseLinearSolver(solver);
+  if (!chosen.ok()) return chosen.status();
+  options->solver = *chosen;
+  options->solver_tolerance = solver_tolerance;
   options->weights_are_inverse_variances = sigma_from_weights;
   return Status::Ok();
 }

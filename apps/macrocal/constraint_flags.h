@@ -1,5 +1,6 @@
 // Flags of `fit` that constrain or qualify the estimate: holds, anchors,
-// priors and the uncertainty mode (docs/cli.md, docs/uncertainty.md).
+// priors, the uncertainty mode and the linear solver (docs/cli.md,
+// docs/uncertainty.md, docs/performance.md).
 //
 //   --hold DEVICE[:PARAMETER][=VALUE]   hold at VALUE (default: the default)
 //                                       DEVICE '*' = every device
@@ -26,12 +27,14 @@ struct ConstraintFlags {
   ConstraintSources sources;
   std::string uncertainty = "auto";
   bool sigma_from_weights = false;
+  std::string solver = "auto";
+  double solver_tolerance = 1e-10;
 
   // `estimates`: also the flags of estimation only (priors, the
   // uncertainty mode); fault detection takes neither.
   void Add(CLI::App* app, bool estimates = true);
   void AddEstimateFlags(CLI::App* app);
-  // The uncertainty settings into `options`.
+  // The uncertainty and solver settings into `options`.
   Status Apply(CalibrationOptions* options) const;
 };
 

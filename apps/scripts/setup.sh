@@ -9,6 +9,10 @@ packages=(cmake ninja-build g++ pkg-config
   libboost-graph-dev libboost-math-dev
   libgtest-dev libgmock-dev libbenchmark-dev libceres-dev
   libcli11-dev nlohmann-json3-dev
+  # hypre's BoomerAMG (with Open MPI) for the iterative solver at scale.
+  libhypre-dev
+  # The benchmarks' peers and plots (benchmarks/scale.py).
+  python3-numpy python3-scipy python3-pandas python3-matplotlib
   # The fuzz harnesses (apps/scripts/fuzz.sh): clang with libFuzzer.
   clang libclang-rt-14-dev)
 missing=()

@@ -25,6 +25,11 @@ Status CalibrationOptions::Validate() const {
   if (max_irls_iterations < 1 || max_nonlinear_iterations < 1) {
     return InvalidArgument("iteration limits must be at least 1");
   }
+  if (!(solver_tolerance > 0 && solver_tolerance < 1)) {
+    return InvalidArgument(
+        "the solver tolerance must be a number in (0, 1), not " +
+        FormatSignificant(solver_tolerance, 6));
+  }
   for (const HeldParameter& h : hold) {
     if (std::isnan(h.value)) continue;  // held at its default
     if (!(std::abs(h.value) <= kMaxObservationMagnitude)) {

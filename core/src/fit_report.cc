@@ -171,6 +171,14 @@ std::string FitReportText(const FitOutcome& fit) {
         << FormatSignificant(st.factor_seconds, 3) << " s ("
         << FormatSignificant(st.factor_nonzeros, 3) << " nonzeros), solve "
         << FormatSignificant(st.solve_seconds, 3) << " s\n";
+    if (!st.backend_reason.empty()) {
+      out << "solver chosen: " << st.backend_reason << "\n";
+    }
+    if (st.solver_iterations > 0) {
+      out << "optimality: |A'W r| / |A'W b| = "
+          << FormatSignificant(st.relative_gradient, 3) << " after "
+          << st.solver_iterations << " iterations\n";
+    }
   }
   if (r.uncertainty.available) {
     out << "uncertainty: value ± one standard error, " << r.uncertainty.scale

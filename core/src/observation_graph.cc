@@ -14,36 +14,66 @@ ObservationGraph::ObservationGraph(
     degree_[role].assign(num_devices_, 0);
     partners_[role].assign(num_devices_, 0);
   }
-  // Distinct directed pairs (source, target) of the selected rows.
-  std::vector<std::pair<int32_t, int32_t>> pairs;
-  pairs.reserve(observations.size());
+  // Distinct directed pairs (source, target) of the selected rows: the rows
+  // bucketed by source (a counting sort, linear in the rows), duplicates
+  // dropped with a marker per target.
+  const int32_t n = num_devices_;
+  std::vector<int64_t> start(static_cast<size_t>(n) + 1, 0);
   for (int64_t i = 0; i < observations.size(); ++i) {
     if (!mask.empty() && !mask[i]) continue;
-    const int32_t s = observations.source[i];
-    const int32_t t = observations.target[i];
-    ++degree_[0][s];
-    ++degree_[1][t];
-    pairs.emplace_back(s, t);
+    ++degree_[0][observations.source[i]];
+    ++degree_[1][observations.target[i]];
+    ++start[observations.source[i] + 1];
   }
-  std::sort(pairs.begin(), pairs.end());
-  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-  for (const auto& [s, t] : pairs) {
-    ++partners_[0][s];
-    ++partners_[1][t];
+  for (int32_t d = 0; d < n; ++d) start[d + 1] += start[d];
+  std::vector<int32_t> target(static_cast<size_t>(start[n]));
+  {
+    std::vector<int64_t> at(start.begin(), start.end() - 1);
+    for (int64_t i = 0; i < observations.size(); ++i) {
+      if (!mask.empty() && !mask[i]) continue;
+      target[at[observations.source[i]]++] = observations.target[i];
+    }
   }
-  // Symmetric edge list for an undirected view in a compact CSR graph.
-  std::vector<std::pair<int32_t, int32_t>> edges;
-  edges.reserve(2 * (pairs.size() + extra.size()));
-  for (const auto& [s, t] : pairs) {
-    edges.emplace_back(s, t);
-    edges.emplace_back(t, s);
+  std::vector<int32_t> mark(n, -1);
+  std::vector<int64_t> edge_start(static_cast<size_t>(n) + 1, 0);
+  for (int32_t s = 0; s < n; ++s) {
+    for (int64_t e = start[s]; e < start[s + 1]; ++e) {
+      const int32_t t = target[e];
+      if (mark[t] == s) {
+        target[e] = -1;  // a repeat of this pair
+        continue;
+      }
+      mark[t] = s;
+      ++partners_[0][s];
+      ++partners_[1][t];
+      ++edge_start[s + 1];
+      ++edge_start[t + 1];
+    }
   }
   for (const auto& [a, b] : extra) {
-    edges.emplace_back(a, b);
-    edges.emplace_back(b, a);
+    ++edge_start[a + 1];
+    ++edge_start[b + 1];
   }
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  // Symmetric edge list, grouped by source (what the CSR graph needs).
+  for (int32_t d = 0; d < n; ++d) edge_start[d + 1] += edge_start[d];
+  std::vector<std::pair<int32_t, int32_t>> edges(
+      static_cast<size_t>(edge_start[n]));
+  {
+    std::vector<int64_t> at(edge_start.begin(), edge_start.end() - 1);
+    for (int32_t s = 0; s < n; ++s) {
+      for (int64_t e = start[s]; e < start[s + 1]; ++e) {
+        const int32_t t = target[e];
+        if (t < 0) continue;
+        edges[at[s]++] = {s, t};
+        edges[at[t]++] = {t, s};
+      }
+    }
+    for (const auto& [a, b] : extra) {
+      edges[at[a]++] = {a, b};
+      edges[at[b]++] = {b, a};
+    }
+  }
+  std::vector<int32_t>().swap(target);
   using Graph =
       boost::compressed_sparse_row_graph<boost::directedS, boost::no_property,
                                          boost::no_property, boost::no_property,

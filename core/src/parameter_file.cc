@@ -134,6 +134,9 @@ nlohmann::json ParametersToJson(const ParameterReport& report) {
               {"termination", ToString(st.termination)},
               {"backend", st.backend},
               {"factor_nonzeros", st.factor_nonzeros},
+              {"solver_reason", st.backend_reason},
+              {"solver_iterations", st.solver_iterations},
+              {"relative_gradient", st.relative_gradient},
               {"stages", result.stages},
               {"notes", result.notes}};
   if (u.available) {

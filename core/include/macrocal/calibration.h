@@ -51,6 +51,7 @@
 #include "macrocal/observations.h"
 #include "macrocal/parameter_values.h"
 #include "macrocal/robust_loss.h"
+#include "macrocal/sparse_least_squares.h"
 #include "macrocal/status.h"
 
 namespace macrocal {
@@ -114,6 +115,12 @@ struct CalibrationOptions {
   std::vector<HeldParameter> hold;
   std::vector<ParameterPrior> priors;
   int max_nonlinear_iterations = 100;  // Gauss–Newton, nonlinear models
+  // The linear solver of every least-squares solve (sparse_least_squares.h):
+  // auto picks the direct one below LeastSquaresOptions'
+  // iterative_min_columns unknowns and AMG-PCG above; the tolerance is the
+  // iterative solver's relative residual.
+  LinearSolver solver = LinearSolver::kAuto;
+  double solver_tolerance = 1e-10;
 
   // kInvalidArgument naming the first option that cannot be used: a tuning
   // constant that is not a finite number ≥ 0, iteration limits below 1, a
@@ -202,7 +209,12 @@ struct FitStatistics {
   // same for the same input. The timings differ run to run: reports that
   // must be byte-identical (parameter files) leave them out.
   std::string backend;
+  std::string backend_reason;  // why this solver
   double factor_nonzeros = 0;
+  // The iterative solver: iterations and the achieved optimality
+  // ‖Aᵀ W r‖ / ‖Aᵀ W b‖ (0 for the direct solver).
+  int solver_iterations = 0;
+  double relative_gradient = 0;
   double analyse_seconds = 0;  // fill-reducing ordering, symbolic analysis
   double factor_seconds = 0;   // numeric factorisation
   double solve_seconds = 0;    // triangular solves and refinement

@@ -22,6 +22,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -60,16 +61,31 @@ struct CovarianceResult {
   double seconds = 0;
 };
 
+// Which linear solver runs: the direct sparse Cholesky (exact, names
+// dependent columns, computes covariances) or AMG-preconditioned conjugate
+// gradients (hypre), whose memory and time grow about linearly with size.
+enum class LinearSolver { kAuto, kDirect, kIterative };
+const char* ToString(LinearSolver solver);
+// "auto", "direct" or "iterative"; kInvalidArgument otherwise.
+Result<LinearSolver> ParseLinearSolver(std::string_view name);
+
 struct LeastSquaresSolution {
   std::vector<double> x;
   std::vector<int32_t> dependent;  // columns found linearly dependent
   double weighted_rss = 0;         // Σ w r² at the solution
   std::string backend;             // e.g. "CHOLMOD supernodal, METIS"
-  double analyse_seconds = 0;      // fill-reducing ordering, symbolic
-  double factor_seconds = 0;       // numeric factorisation of AᵀA
-  double solve_seconds = 0;        // triangular solves and refinement
-  double factor_nonzeros = 0;      // entries of the Cholesky factor
-  CovarianceResult covariance;     // when requested
+  std::string backend_reason;      // why this solver ran
+  // Iterative solver: iterations, the relative residual of its normal
+  // equations at the end, and the achieved optimality ‖Aᵀ W r‖ / ‖Aᵀ W b‖
+  // (columns at unit norm). The direct solver leaves them at 0.
+  int iterations = 0;
+  double iterative_residual = 0;
+  double relative_gradient = 0;
+  double analyse_seconds = 0;   // fill-reducing ordering, symbolic
+  double factor_seconds = 0;    // numeric factorisation of AᵀA
+  double solve_seconds = 0;     // triangular solves and refinement
+  double factor_nonzeros = 0;   // entries of the Cholesky factor
+  CovarianceResult covariance;  // when requested
 };
 
 struct LeastSquaresOptions {
@@ -81,6 +97,16 @@ struct LeastSquaresOptions {
   // patterns, such as a device's bias and gain, are one vertex); below it,
   // CHOLMOD's AMD, which is cheaper and as good on small problems.
   int64_t nested_dissection_min_columns = 20000;
+  // kAuto: the direct solver below iterative_min_columns unknowns, or when
+  // a covariance is requested without a size limit; the iterative one
+  // above. A covariance request with the iterative solver is skipped (and
+  // says so).
+  LinearSolver solver = LinearSolver::kAuto;
+  int64_t iterative_min_columns = 200000;
+  // Stop when ‖g − N z‖ ≤ tolerance · ‖g‖ for the (transformed) normal
+  // equations N z = g; fail when max_iterations do not get there.
+  double iterative_tolerance = 1e-10;
+  int iterative_max_iterations = 500;
   // Non-null: also compute entries of (AᵀWA)⁻¹ (see above).
   const CovarianceRequest* covariance = nullptr;
 };

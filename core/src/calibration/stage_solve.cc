@@ -70,6 +70,9 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       want_uncertainty ? UncertaintyRequest(compact, &device_block)
                        : CovarianceRequest();
   LeastSquaresOptions solve_options;
+  solve_options.solver = options_.solver;
+  solve_options.iterative_tolerance = options_.solver_tolerance;
+  const LeastSquaresOptions reweighted_options = solve_options;
   const bool robust_loss = options_.loss != Loss::kSquared;
   if (want_uncertainty && !robust_loss) solve_options.covariance = &request;
   Result<LeastSquaresSolution> solved =
@@ -115,7 +118,8 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
         reduced.weight[r] =
             std::max(robust[r], 1e-12) * (prior.empty() ? 1.0 : prior[r]);
       }
-      Result<LeastSquaresSolution> next = SolveSparseLeastSquares(reduced);
+      Result<LeastSquaresSolution> next =
+          SolveSparseLeastSquares(reduced, reweighted_options);
       if (!next.ok()) return next.status();
       ++irls_iterations;
       // The step and the solution measured by what they do to the
@@ -318,6 +322,9 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       weight_sum > 0 ? std::sqrt(st.weighted_rss / weight_sum) : 0;
   st.backend = solved->backend;
   st.factor_nonzeros = solved->factor_nonzeros;
+  st.backend_reason = solved->backend_reason;
+  st.solver_iterations = solved->iterations;
+  st.relative_gradient = solved->relative_gradient;
   st.analyse_seconds = solved->analyse_seconds;
   st.factor_seconds = solved->factor_seconds;
   st.solve_seconds = solved->solve_seconds;
