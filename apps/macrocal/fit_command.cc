@@ -2,6 +2,8 @@
 #include <iostream>
 #include <memory>
 
+#include <chrono>
+
 #include "cli_common.h"
 #include "commands.h"
 #include "constraint_flags.h"
@@ -34,6 +36,7 @@ struct FitArgs {
   ConstraintFlags constraints;
   bool exclude_faults = false;
   FaultFlags faults;
+  bool timings = false;
 };
 
 int RunFit(const FitArgs& args) {
@@ -95,6 +98,7 @@ int RunFit(const FitArgs& args) {
   }
   Result<FitOutcome> fit = Fit(*args.registry, request);
   if (!fit.ok()) return Fail(cmd, fit.status());
+  const auto report_start = std::chrono::steady_clock::now();
   std::string content;
   if (format == "json") {
     content = FitParametersJson(*fit).dump(
@@ -112,8 +116,16 @@ int RunFit(const FitArgs& args) {
       return Fail(cmd, s);
     }
   }
+  const auto write_start = std::chrono::steady_clock::now();
   if (Status s = WriteFileAtomically(args.output, content); !s.ok()) {
     return Fail(cmd, s);
+  }
+  if (args.timings) {
+    const auto now = std::chrono::steady_clock::now();
+    std::cerr << FitTimingsText(
+        *fit,
+        std::chrono::duration<double>(write_start - report_start).count(),
+        std::chrono::duration<double>(now - write_start).count());
   }
   if (args.output != "-") {
     const bool events = fit->model.kind() == ObservationKind::kEvents;
@@ -187,6 +199,9 @@ void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run) {
       "--aggregate) and fit without the readings excluded; the parameter "
       "file lists them");
   args->faults.Add(cmd, exclude);
+  cmd->add_flag("--timings", args->timings,
+                "print the wall time of each step (read, fit: assemble, "
+                "factor or set up, solve; report, write) on stderr");
   // The model's own flags last: the command's flags keep their names.
   args->model = AddNamedModelFlags(cmd, line.argc, line.argv, *line.registry,
                                    &args->model_flags);

@@ -345,4 +345,15 @@ Result<std::string> FitResidualsCsv(const FitOutcome& fit) {
   return out;
 }
 
+std::string FitTimingsText(const FitOutcome& fit, double report_seconds,
+                           double write_seconds) {
+  const FitStatistics& st = fit.result.statistics;
+  auto s = [](double v) { return FormatSignificant(v, 3) + " s"; };
+  return "macrocal fit: timings: read " + s(fit.timings.read_seconds) +
+         ", fit " + s(fit.timings.fit_seconds) + " (solver: assemble/analyse " +
+         s(st.analyse_seconds) + ", factor/setup " + s(st.factor_seconds) +
+         ", solve " + s(st.solve_seconds) + "), report " + s(report_seconds) +
+         ", write " + s(write_seconds) + "\n";
+}
+
 }  // namespace macrocal

@@ -32,6 +32,10 @@
 namespace macrocal {
 
 std::string FitReportText(const FitOutcome& fit);
+// One line of wall times: the steps of Fit (FitTimings), the solver's split
+// and the caller's own report and write times, in seconds.
+std::string FitTimingsText(const FitOutcome& fit, double report_seconds,
+                           double write_seconds);
 nlohmann::json FitParametersJson(const FitOutcome& fit);
 std::string FitParametersCsv(const FitOutcome& fit);
 // kInvalidArgument after aggregation (rows are no longer the input's).

@@ -61,6 +61,14 @@ struct EventCounts {
   int64_t pair_rows = 0;
 };
 
+// Wall time of the steps of Fit (differs run to run: not in any file that
+// must be byte-identical). The solver's own split is in
+// result.statistics (analyse, factor, solve).
+struct FitTimings {
+  double read_seconds = 0;  // parse the file into observations
+  double fit_seconds = 0;   // Calibrate / CalibrateEvents (assemble, solve)
+};
+
 struct FitOutcome {
   ModelInstance model;     // as fitted (event models: options from the data)
   Dataset data;            // pairs aggregated when asked; without the excluded
@@ -68,6 +76,7 @@ struct FitOutcome {
   bool aggregated = false;
   CalibrationResult result;
   EventCounts events;  // event models
+  FitTimings timings;
   // Per observation (pairs: per row of data.pairs; events: per reading):
   // residual in the model's residual unit (NaN where not used).
   std::vector<double> residual;

@@ -1,5 +1,7 @@
 #include "macrocal/fit_request.h"
 
+#include <chrono>
+
 #include <algorithm>
 
 #include "macrocal/event_fit.h"
@@ -44,9 +46,15 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
   read.require_truth =
       model->kind() == ObservationKind::kPairs &&
       (options.method != Method::kNone || request.exclude_faults.has_value());
+  using Clock = std::chrono::steady_clock;
+  auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  Clock::time_point t0 = Clock::now();
   Result<Dataset> data = ReadDataset(*model, request.input, read);
   if (!data.ok()) return data.status();
   FitOutcome out;
+  out.timings.read_seconds = seconds_since(t0);
   out.input_rows = data->size();
   if (model->kind() == ObservationKind::kEvents) {
     if (Status s = CompleteOptions(registry, model_name, data->events, &*model);
@@ -106,6 +114,7 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
       !s.ok()) {
     return s;
   }
+  t0 = Clock::now();
   if (model->kind() == ObservationKind::kPairs) {
     Result<CalibrationResult> r = Calibrate(*model->pair, data->pairs, options);
     if (!r.ok()) return r.status();
@@ -123,6 +132,7 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
     out.events.single_reading_events = r->single_reading_events;
     out.events.pair_rows = r->pair_rows;
   }
+  out.timings.fit_seconds = seconds_since(t0);
   if (!aggregation_note.empty()) out.result.notes.push_back(aggregation_note);
   out.model = std::move(model).value();
   out.data = std::move(data).value();
