@@ -47,15 +47,15 @@ std::string PluginFlagName(const std::string& option, const std::string& plugin,
   // The flags of fit, apply, compare and faults (models) and of simulate
   // (layouts) that a plugin option of the same name would meet.
   static const std::set<std::string> kModelCommandFlags = {
-      "aggregate",   "alpha",         "anchors",
-      "folds",       "format",        "help",
-      "hold",        "hold_file",     "loss",
-      "loss_tuning", "max_rounds",    "method",
-      "methods",     "model",         "option",
-      "output",      "params",        "prior",
-      "prior_file",  "reference",     "reference_receiver",
-      "residuals",   "seed",          "sigma_from_weights",
-      "uncertainty", "exclude_faults"};
+      "aggregate",   "alpha",       "anchors",
+      "folds",       "format",      "help",
+      "hold",        "hold_file",   "loss",
+      "loss_tuning", "max_rounds",  "method",
+      "methods",     "model",       "option",
+      "output",      "params",      "prior",
+      "prior_file",  "reference",   "reference_receiver",
+      "residuals",   "seed",        "sigma_from_weights",
+      "strict",      "uncertainty", "exclude_faults"};
   static const std::set<std::string> kLayoutCommandFlags = {
       "help", "option", "output", "truth_params"};
   const auto& taken = layout ? kLayoutCommandFlags : kModelCommandFlags;

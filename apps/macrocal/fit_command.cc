@@ -33,6 +33,7 @@ struct FitArgs {
   std::string aggregate = "none";
   ConstraintFlags constraints;
   bool exclude_faults = false;
+  bool strict = false;
   FaultFlags faults;
 };
 
@@ -69,6 +70,7 @@ int RunFit(const FitArgs& args) {
   copt.gauge = *gauge;
   copt.reference = args.reference;
   copt.reference_receiver = args.reference_receiver;
+  copt.strict = args.strict;
   Result<Loss> loss = ParseLoss(args.loss);
   if (!loss.ok()) return Fail(cmd, loss.status());
   copt.loss = *loss;
@@ -180,6 +182,11 @@ void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run) {
                   "independent observation), mean or median (one observation "
                   "per directed pair and known answer)")
       ->capture_default_str();
+  cmd->add_flag("--strict", args->strict,
+                "fail when the observations do not determine part of the "
+                "network beyond the declared gauge (a weak corner), instead "
+                "of fitting the rest and reporting its parameters "
+                "unidentified");
   args->constraints.Add(cmd);
   CLI::Option* exclude = cmd->add_flag(
       "--exclude-faults", args->exclude_faults,

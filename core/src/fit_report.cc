@@ -146,6 +146,16 @@ std::string FitReportText(const FitOutcome& fit) {
   if (r.gauge.empty()) out << " none needed";
   out << "\n";
   for (const std::string& line : GaugeReportLines(r)) out << line << "\n";
+  for (const UnidentifiedPart& p : r.unidentified_parts) {
+    out << "  weak corner in component " << p.component << ": "
+        << p.parameters.size() << " parameter(s) of " << p.devices.size()
+        << " device(s) unidentified (";
+    for (size_t i = 0; i < p.devices.size() && i < 5; ++i) {
+      out << (i ? ", " : "") << p.devices[i];
+    }
+    if (p.devices.size() > 5) out << ", ...";
+    out << ")\n";
+  }
   out << "fit: " << st.unknowns << " unknowns, " << st.gauge_constraints
       << " gauge constraints, " << st.degrees_of_freedom
       << " degrees of freedom, RMS residual "

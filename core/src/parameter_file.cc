@@ -61,6 +61,37 @@ nlohmann::json ParametersToJson(const ParameterReport& report) {
   }
   j["gauge"] = {{"policy", ToString(result.gauge_policy)},
                 {"components", std::move(components)}};
+  // Weak corners (calibration.h, UnidentifiedPart); only when there are any,
+  // so files of fits without them stay as they were.
+  if (!result.unidentified_parts.empty()) {
+    json parts = json::array();
+    for (const UnidentifiedPart& p : result.unidentified_parts) {
+      parts.push_back({{"component", p.component},
+                       {"devices", p.devices},
+                       {"parameters", p.parameters},
+                       {"invisible_directions", p.invisible_directions},
+                       {"directions", p.directions},
+                       {"observations", p.observations},
+                       {"unknowns", p.unknowns}});
+    }
+    j["gauge"]["unidentified_parts"] = std::move(parts);
+  }
+  // Implausible values (plausibility.h); only when there are any.
+  if (!result.implausible.empty()) {
+    json entries = json::array();
+    for (const ImplausibleValues& e : result.implausible) {
+      entries.push_back({{"kind", e.kind},
+                         {"parameter", e.parameter},
+                         {"range", e.range},
+                         {"count", e.count},
+                         {"estimated", e.estimated},
+                         {"devices", e.devices},
+                         {"values", e.worst},
+                         {"prior", "*:" + e.parameter + "=MEAN,SIGMA"},
+                         {"default", e.suggested_mean}});
+    }
+    j["implausible"] = std::move(entries);
+  }
   json parameters = json::array();
   for (const auto& s : specs) {
     parameters.push_back({{"name", s.name},

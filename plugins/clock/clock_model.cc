@@ -17,6 +17,8 @@ ClockModel::ClockModel(ClockOptions options) : options_(std::move(options)) {
       {"skew", "ppm", 0.0, 0,
        "rate error: global advances (1 + skew·1e-6) per local unit", false},
   };
+  // Skew has either sign; a clock cannot run backwards (1 + skew·1e-6 > 0).
+  specs_[kSkew].plausible_min = -1e6;
 }
 
 Result<std::unique_ptr<EventModel>> ClockModel::Create(

@@ -55,6 +55,8 @@ RssiModel::RssiModel(RssiOptions options) : options_(std::move(options)) {
            : "path-loss exponent of this receiver's links",
        /*hold_first=*/true},
   };
+  // Received power falls with distance: the path-loss exponent is positive.
+  specs_[kExponent].plausible_min = 0.0;
 }
 
 Result<std::unique_ptr<Model>> RssiModel::Create(const nlohmann::json& json) {

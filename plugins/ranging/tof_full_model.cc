@@ -26,6 +26,10 @@ TofFullModel::TofFullModel(TofFullOptions options)
       {"rx_frequency", "kHz", options_.rx_frequency_khz, 1,
        "tone-detector centre frequency F_R", true},
   };
+  // Shares of the distance scale and frequencies are positive.
+  for (int s : {kTxGain, kRxGain, kTxFrequency, kRxFrequency}) {
+    specs_[s].plausible_min = 0.0;
+  }
 }
 
 double TofFullModel::SmoothAbs(double x) const {

@@ -15,6 +15,10 @@ TofModel::TofModel(TofOptions options) : options_(std::move(options)) {
       {"tx_gain", "1", 0.5, 0, "transmitter share of the distance scale"},
       {"rx_gain", "1", 0.5, 1, "receiver share of the distance scale"},
   };
+  // A device's share of the distance scale is positive (a negative one
+  // turns longer readings into shorter distances in the usual gauge).
+  specs_[kTxGain].plausible_min = 0.0;
+  specs_[kRxGain].plausible_min = 0.0;
 }
 
 Result<std::unique_ptr<Model>> TofModel::Create(const nlohmann::json& json) {

@@ -17,6 +17,8 @@ TemperatureModel::TemperatureModel(TemperatureOptions options)
        false},
       {"gain", "1", 1.0, 0, "scale of the sensor's readings", false},
   };
+  // A warmer sensor reads higher: the gain is positive.
+  specs_[kGain].plausible_min = 0.0;
 }
 
 Result<std::unique_ptr<EventModel>> TemperatureModel::Create(

@@ -38,7 +38,21 @@
 // cannot separate (a receiver that hears a single distance: only bias +
 // d·gain is seen) has the later-declared parameter held at its default, with
 // a note saying which combination is determined. Any further rank deficiency
-// is returned as kUnidentifiable naming the parameters concerned.
+// (a weak corner: two devices hanging off the network by one link) does not
+// stop the fit: the parameters that the invisible directions move are
+// reported unidentified (no value) and named in
+// CalibrationResult::unidentified_parts and a note; every other parameter
+// gets the value it has in any least-squares solution (unique: removing the
+// dependent columns and solving gives it). CalibrationOptions::strict
+// returns kUnidentifiable naming the parameters instead. A nonlinear model
+// is iterated strictly first (a singular linearisation stops or restarts
+// the iteration as above); only when that fails is it iterated again with
+// weak corners allowed.
+//
+// Plausibility. A model may declare a plausible range per parameter
+// (ParameterSpec::plausible_min/max); estimated values outside it, and
+// values whose σ exceeds their distance to the range's bound, are counted
+// in CalibrationResult::implausible with a note each (plausibility.h).
 #ifndef MACROCAL_CALIBRATION_H_
 #define MACROCAL_CALIBRATION_H_
 
@@ -114,6 +128,9 @@ struct CalibrationOptions {
   std::vector<HeldParameter> hold;
   std::vector<ParameterPrior> priors;
   int max_nonlinear_iterations = 100;  // Gauss–Newton, nonlinear models
+  // True: a rank deficiency beyond the declared gauge and the per-device
+  // holds is an error (kUnidentifiable) instead of unidentified parts.
+  bool strict = false;
 
   // kInvalidArgument naming the first option that cannot be used: a tuning
   // constant that is not a finite number ≥ 0, iteration limits below 1, a
@@ -208,6 +225,39 @@ struct FitStatistics {
   double solve_seconds = 0;    // triangular solves and refinement
 };
 
+// A part of the network the observations cannot determine beyond the
+// declared gauge (a weak corner): the devices and parameters that the
+// invisible directions move, the directions themselves (in parameter terms,
+// "changing a by 1, b by -2 together leaves every prediction unchanged"; the
+// first few), and the observations touching these devices against their
+// unknowns (the missing observations). Its parameters are unidentified.
+struct UnidentifiedPart {
+  int32_t component = 0;                // as in ComponentGauge
+  std::vector<std::string> devices;     // device ids, registry order
+  std::vector<std::string> parameters;  // "tx_gain[n5]", registry order
+  std::vector<std::string> directions;  // described invisible directions
+  int64_t invisible_directions = 0;     // how many there are in all
+  int64_t observations = 0;             // rows with a device of the part
+  int64_t unknowns = 0;  // unknowns of its devices the stage solved for
+};
+
+// Estimated values of one parameter that look physically wrong against the
+// range the model declares (ParameterSpec::plausible_min/max): kind
+// "outside" (the value lies outside the range) or "uncertain" (σ exceeds
+// the distance from the value to the range's bound, so the data do not
+// tell which side it is on). `devices`: the worst (at most 5; furthest
+// outside, or largest σ over distance), `worst`: their values.
+struct ImplausibleValues {
+  std::string kind;
+  std::string parameter;
+  std::string range;  // e.g. "> 0"
+  int64_t count = 0;
+  int64_t estimated = 0;  // estimated values of the parameter in all
+  std::vector<std::string> devices;
+  std::vector<double> worst;
+  double suggested_mean = 0;  // the parameter's default, for a prior
+};
+
 struct CalibrationResult {
   Method method = Method::kJoint;
   GaugePolicy gauge_policy = GaugePolicy::kSumToZero;
@@ -223,6 +273,8 @@ struct CalibrationResult {
   std::vector<double> residual;
   std::vector<double> robust_weight;
   ParameterUncertainty uncertainty;
+  std::vector<UnidentifiedPart> unidentified_parts;
+  std::vector<ImplausibleValues> implausible;
 };
 
 Result<CalibrationResult> Calibrate(const Model& model,

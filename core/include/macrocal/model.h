@@ -36,6 +36,7 @@
 #ifndef MACROCAL_MODEL_H_
 #define MACROCAL_MODEL_H_
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,12 @@ struct ParameterSpec {
   // parameters with this flag are held at their default first; among equals
   // the later-declared one is held.
   bool hold_first = false;
+  // The open interval (plausible_min, plausible_max) of physically plausible
+  // values (e.g. a gain > 0: plausible_min = 0). The core counts estimated
+  // values outside it, and values whose σ exceeds their distance to a finite
+  // bound, as implausible (CalibrationResult::implausible). Default: any.
+  double plausible_min = -std::numeric_limits<double>::infinity();
+  double plausible_max = std::numeric_limits<double>::infinity();
 };
 
 // The index of the parameter named `name` in `specs`, or -1.

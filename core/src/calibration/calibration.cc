@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "calibration/plausibility.h"
 #include "calibration/stage_solver.h"
 #include "macrocal/number_format.h"
 #include "macrocal/observation_graph.h"
@@ -210,12 +211,17 @@ Result<CalibrationResult> Calibrate(const Model& model,
       return s;
     }
   }
+  // A nonlinear model's linearisation can be singular where the optimum is
+  // not: its stages are solved strictly first, and only where that fails
+  // (after the restart from the defaults) with weak corners allowed.
+  CalibrationOptions strict_options = options;
+  strict_options.strict = true;
   for (const Stage& stage : stages) {
     std::string summary;
     Result<StageOutcome> outcome =
         model.nonlinear()
-            ? SolveNonlinearStage(model, observations, stage, options, user,
-                                  &result.values, &result.notes,
+            ? SolveNonlinearStage(model, observations, stage, strict_options,
+                                  user, &result.values, &result.notes,
                                   &result.uncertainty, &summary)
             : StageSolver(model, observations, rows, options, &result.values,
                           &result.notes, &result.uncertainty, user)
@@ -238,12 +244,20 @@ Result<CalibrationResult> Calibrate(const Model& model,
       outcome = SolveNonlinearStage(model, observations, stage, options, user,
                                     &result.values, &result.notes,
                                     &result.uncertainty, &summary);
+    } else if (model.nonlinear() && !options.strict && !outcome.ok() &&
+               outcome.status().code() == StatusCode::kUnidentifiable) {
+      outcome = SolveNonlinearStage(model, observations, stage, options, user,
+                                    &result.values, &result.notes,
+                                    &result.uncertainty, &summary);
     }
     if (!outcome.ok()) return outcome.status();
     result.stages.push_back(stage.description + summary);
     result.gauge = std::move(outcome->gauge);
     result.statistics = outcome->statistics;
     result.robust_weight = std::move(outcome->robust_weight);
+    for (UnidentifiedPart& part : outcome->unidentified_parts) {
+      result.unidentified_parts.push_back(std::move(part));
+    }
   }
   if (result.uncertainty.available &&
       (stages.size() > 1 || options.method == Method::kMean)) {
@@ -263,6 +277,7 @@ Result<CalibrationResult> Calibrate(const Model& model,
   if (Status s = CheckFiniteResult(model, observations, result); !s.ok()) {
     return s;
   }
+  calibration_internal::CheckPlausibleValues(model, observations, &result);
   AddPlausibilityNotes(model, observations, &result);
   return result;
 }

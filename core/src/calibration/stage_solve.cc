@@ -18,6 +18,37 @@
 
 namespace macrocal::calibration_internal {
 
+Status StageSolver::UnidentifiableError(
+    const SparseRows& reduced, const std::vector<int32_t>& dependent,
+    const std::vector<int32_t>& expand) const {
+  std::vector<std::string> devices;
+  std::string names;
+  const size_t shown = std::min<size_t>(dependent.size(), 5);
+  for (size_t i = 0; i < shown; ++i) {
+    const int32_t u = expand[dependent[i]];
+    names += (i ? ", " : "") + UnknownName(u);
+    devices.push_back(DeviceOf(u));
+  }
+  if (dependent.size() > shown) {
+    names += " and " + std::to_string(dependent.size() - shown) + " more";
+  }
+  const std::string directions =
+      DescribeNullDirections(reduced, dependent, expand);
+  return Status(
+      StatusCode::kUnidentifiable,
+      "the observations do not determine " + names +
+          " beyond the model's declared gauge" +
+          (directions.empty() ? std::string() : " (" + directions + ")") +
+          ". Typical causes: a device seen by a single "
+          "partner, a network that splits into groups linked by one pair, "
+          "or a two-coloured (bipartite) network, where devices of one "
+          "group only ever pair with devices of the other (an even ring, "
+          "two rows facing each other). Add observations of these devices "
+          "(a pair within one group), hold one of the parameters named at "
+          "a known value, or give it a prior.",
+      devices);
+}
+
 Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   BuildMapping(stage);
   BuildRows(stage);
@@ -30,6 +61,153 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   AnalyseLocalIdentifiability();
   StageOutcome outcome;
   if (Status s = ApplyGauge(&outcome.gauge); !s.ok()) return s;
+  NoteRolesNeverPlayed(stage);
+
+  // Solve; a rank deficiency beyond the gauge and the holds (a weak corner)
+  // takes the dependent columns out and solves once more (weak_parts.cc).
+  invisible_.assign(n, 0);
+  std::vector<WeakPart> weak_parts;
+  std::vector<int32_t> compact, expand;
+  SparseRows reduced;
+  const bool want_uncertainty = options_.uncertainty != UncertaintyMode::kOff;
+  std::vector<int32_t> device_block;
+  CovarianceRequest request;
+  LeastSquaresOptions solve_options;
+  Result<LeastSquaresSolution> solved = LeastSquaresSolution();
+  std::vector<double> robust;
+  int irls_iterations = 0;
+  bool irls_converged = false;
+  double robust_scale = 0;
+  for (int attempt = 0;; ++attempt) {
+    // Compact the system to the unknowns that are solved for.
+    compact.assign(n, -1);
+    expand.clear();
+    for (int32_t u = 0; u < n; ++u) {
+      if (removal_[u] == Removal::kNone) {
+        compact[u] = static_cast<int32_t>(expand.size());
+        expand.push_back(u);
+      }
+    }
+    reduced = system_;
+    reduced.num_columns = static_cast<int32_t>(expand.size());
+    const int width = system_.width;
+    for (int64_t r = 0; r < reduced.num_rows; ++r) {
+      for (int k = 0; k < width; ++k) {
+        int32_t& u = reduced.column[r * width + k];
+        if (u < 0) continue;
+        if (compact[u] < 0) {
+          reduced.rhs[r] -= reduced.value[r * width + k] * CurrentValue(u);
+          u = -1;
+        } else {
+          u = compact[u];
+        }
+      }
+    }
+    request = want_uncertainty ? UncertaintyRequest(compact, &device_block)
+                               : CovarianceRequest();
+    solve_options = LeastSquaresOptions();
+    const bool robust_loss = options_.loss != Loss::kSquared;
+    if (want_uncertainty && !robust_loss) solve_options.covariance = &request;
+    solved = SolveSparseLeastSquares(reduced, solve_options);
+    if (!solved.ok()) return solved.status();
+    // Robust loss: iteratively reweighted least squares on the same system.
+    robust.assign(reduced.num_rows, 1.0);
+    irls_iterations = 0;
+    irls_converged = false;
+    robust_scale = 0;
+    if (options_.loss != Loss::kSquared && solved->dependent.empty()) {
+      const std::vector<double> prior = reduced.weight;
+      std::vector<double> residual(reduced.num_rows);
+      auto residuals = [&](const std::vector<double>& x) {
+        for (int64_t r = 0; r < reduced.num_rows; ++r) {
+          double v = -reduced.rhs[r];
+          for (int k = 0; k < width; ++k) {
+            const int32_t c = reduced.column[r * width + k];
+            if (c >= 0) v += reduced.value[r * width + k] * x[c];
+          }
+          residual[r] = v;
+        }
+      };
+      for (int it = 0; it < options_.max_irls_iterations; ++it) {
+        residuals(solved->x);
+        // Priors are not reweighted and do not enter the robust scale.
+        robust_scale = RobustScale(std::vector<double>(
+            residual.begin(), residual.begin() + observation_rows_));
+        if (!(robust_scale > 0)) break;
+        // Non-convex losses start from a few Huber iterations.
+        const bool warmup = options_.loss == Loss::kTukey && it < 3;
+        const Loss loss = warmup ? Loss::kHuber : options_.loss;
+        const double tuning = (warmup || options_.loss_tuning <= 0)
+                                  ? DefaultTuning(loss)
+                                  : options_.loss_tuning;
+        reduced.weight.assign(reduced.num_rows, 1.0);
+        for (int64_t r = 0; r < reduced.num_rows; ++r) {
+          robust[r] =
+              r < observation_rows_
+                  ? RobustWeight(loss, residual[r] / robust_scale, tuning)
+                  : 1.0;
+          // A zero weight would empty columns; a tiny one keeps them defined
+          // and lets the pivot check report what the data no longer support.
+          reduced.weight[r] =
+              std::max(robust[r], 1e-12) * (prior.empty() ? 1.0 : prior[r]);
+        }
+        Result<LeastSquaresSolution> next = SolveSparseLeastSquares(reduced);
+        if (!next.ok()) return next.status();
+        ++irls_iterations;
+        // The step and the solution measured by what they do to the
+        // predictions (each unknown times its column's norm), so the test
+        // does not depend on the units of the data.
+        double change = 0, size = 0;
+        if (next->dependent.empty()) {
+          for (size_t j = 0; j < next->x.size(); ++j) {
+            const double scale = norm_[expand[j]];
+            change =
+                std::max(change, std::abs(next->x[j] - solved->x[j]) * scale);
+            size = std::max(size, std::abs(solved->x[j]) * scale);
+          }
+        }
+        solved = std::move(next);
+        if (!solved->dependent.empty()) break;
+        if (!warmup && change <= 1e-10 * size) {
+          irls_converged = true;
+          break;
+        }
+      }
+      if (want_uncertainty && solved->dependent.empty()) {
+        // The covariance at the final weights (one more solve).
+        solve_options.covariance = &request;
+        Result<LeastSquaresSolution> last =
+            SolveSparseLeastSquares(reduced, solve_options);
+        if (!last.ok()) return last.status();
+        solved = std::move(last);
+      }
+      if (!irls_converged && solved->dependent.empty() && robust_scale > 0) {
+        notes_.push_back(std::string("robust loss ") + ToString(options_.loss) +
+                         ": the reweighting did not settle within " +
+                         std::to_string(options_.max_irls_iterations) +
+                         " iterations; the last iterate is reported");
+      }
+    }
+    if (solved->dependent.empty()) break;
+    if (options_.strict || attempt > 0) {
+      return UnidentifiableError(reduced, solved->dependent, expand);
+    }
+    if (Status s =
+            FindWeakParts(reduced, solved->dependent, expand, &weak_parts);
+        !s.ok()) {
+      return s;
+    }
+    DropInvisibleFromConditions();
+  }
+  for (size_t j = 0; j < expand.size(); ++j) {
+    // A weak corner's unknowns keep their values (no estimate) and are
+    // reported unidentified below.
+    if (invisible_[expand[j]]) continue;
+    SetValue(expand[j], solved->x[j], ParameterStatus::kEstimated);
+  }
+  for (int32_t u = 0; u < n; ++u) {
+    if (invisible_[u]) removal_[u] = Removal::kUnidentified;
+  }
   for (ComponentGauge& g : outcome.gauge) {
     for (int32_t u : component_unknowns_[g.component]) {
       ++g.unknowns;
@@ -37,152 +215,6 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       g.held += removal_[u] == Removal::kHeld;
       g.unidentified += removal_[u] == Removal::kUnidentified;
     }
-  }
-  NoteRolesNeverPlayed(stage);
-
-  // Compact the system to the unknowns that are solved for.
-  std::vector<int32_t> compact(n, -1);
-  std::vector<int32_t> expand;
-  for (int32_t u = 0; u < n; ++u) {
-    if (removal_[u] == Removal::kNone) {
-      compact[u] = static_cast<int32_t>(expand.size());
-      expand.push_back(u);
-    }
-  }
-  SparseRows reduced = system_;
-  reduced.num_columns = static_cast<int32_t>(expand.size());
-  const int width = system_.width;
-  for (int64_t r = 0; r < reduced.num_rows; ++r) {
-    for (int k = 0; k < width; ++k) {
-      int32_t& u = reduced.column[r * width + k];
-      if (u < 0) continue;
-      if (compact[u] < 0) {
-        reduced.rhs[r] -= reduced.value[r * width + k] * CurrentValue(u);
-        u = -1;
-      } else {
-        u = compact[u];
-      }
-    }
-  }
-  const bool want_uncertainty = options_.uncertainty != UncertaintyMode::kOff;
-  std::vector<int32_t> device_block;
-  const CovarianceRequest request =
-      want_uncertainty ? UncertaintyRequest(compact, &device_block)
-                       : CovarianceRequest();
-  LeastSquaresOptions solve_options;
-  const bool robust_loss = options_.loss != Loss::kSquared;
-  if (want_uncertainty && !robust_loss) solve_options.covariance = &request;
-  Result<LeastSquaresSolution> solved =
-      SolveSparseLeastSquares(reduced, solve_options);
-  if (!solved.ok()) return solved.status();
-  // Robust loss: iteratively reweighted least squares on the same system.
-  std::vector<double> robust(reduced.num_rows, 1.0);
-  int irls_iterations = 0;
-  bool irls_converged = false;
-  double robust_scale = 0;
-  if (options_.loss != Loss::kSquared && solved->dependent.empty()) {
-    const std::vector<double> prior = reduced.weight;
-    std::vector<double> residual(reduced.num_rows);
-    auto residuals = [&](const std::vector<double>& x) {
-      for (int64_t r = 0; r < reduced.num_rows; ++r) {
-        double v = -reduced.rhs[r];
-        for (int k = 0; k < width; ++k) {
-          const int32_t c = reduced.column[r * width + k];
-          if (c >= 0) v += reduced.value[r * width + k] * x[c];
-        }
-        residual[r] = v;
-      }
-    };
-    for (int it = 0; it < options_.max_irls_iterations; ++it) {
-      residuals(solved->x);
-      // Priors are not reweighted and do not enter the robust scale.
-      robust_scale = RobustScale(std::vector<double>(
-          residual.begin(), residual.begin() + observation_rows_));
-      if (!(robust_scale > 0)) break;
-      // Non-convex losses start from a few Huber iterations.
-      const bool warmup = options_.loss == Loss::kTukey && it < 3;
-      const Loss loss = warmup ? Loss::kHuber : options_.loss;
-      const double tuning = (warmup || options_.loss_tuning <= 0)
-                                ? DefaultTuning(loss)
-                                : options_.loss_tuning;
-      reduced.weight.assign(reduced.num_rows, 1.0);
-      for (int64_t r = 0; r < reduced.num_rows; ++r) {
-        robust[r] = r < observation_rows_
-                        ? RobustWeight(loss, residual[r] / robust_scale, tuning)
-                        : 1.0;
-        // A zero weight would empty columns; a tiny one keeps them defined
-        // and lets the pivot check report what the data no longer support.
-        reduced.weight[r] =
-            std::max(robust[r], 1e-12) * (prior.empty() ? 1.0 : prior[r]);
-      }
-      Result<LeastSquaresSolution> next = SolveSparseLeastSquares(reduced);
-      if (!next.ok()) return next.status();
-      ++irls_iterations;
-      // The step and the solution measured by what they do to the
-      // predictions (each unknown times its column's norm), so the test
-      // does not depend on the units of the data.
-      double change = 0, size = 0;
-      if (next->dependent.empty()) {
-        for (size_t j = 0; j < next->x.size(); ++j) {
-          const double scale = norm_[expand[j]];
-          change =
-              std::max(change, std::abs(next->x[j] - solved->x[j]) * scale);
-          size = std::max(size, std::abs(solved->x[j]) * scale);
-        }
-      }
-      solved = std::move(next);
-      if (!solved->dependent.empty()) break;
-      if (!warmup && change <= 1e-10 * size) {
-        irls_converged = true;
-        break;
-      }
-    }
-    if (want_uncertainty && solved->dependent.empty()) {
-      // The covariance at the final weights (one more solve).
-      solve_options.covariance = &request;
-      Result<LeastSquaresSolution> last =
-          SolveSparseLeastSquares(reduced, solve_options);
-      if (!last.ok()) return last.status();
-      solved = std::move(last);
-    }
-    if (!irls_converged && solved->dependent.empty() && robust_scale > 0) {
-      notes_.push_back(std::string("robust loss ") + ToString(options_.loss) +
-                       ": the reweighting did not settle within " +
-                       std::to_string(options_.max_irls_iterations) +
-                       " iterations; the last iterate is reported");
-    }
-  }
-  if (!solved->dependent.empty()) {
-    std::vector<std::string> devices;
-    std::string names;
-    const size_t shown = std::min<size_t>(solved->dependent.size(), 5);
-    for (size_t i = 0; i < shown; ++i) {
-      const int32_t u = expand[solved->dependent[i]];
-      names += (i ? ", " : "") + UnknownName(u);
-      devices.push_back(DeviceOf(u));
-    }
-    if (solved->dependent.size() > shown) {
-      names +=
-          " and " + std::to_string(solved->dependent.size() - shown) + " more";
-    }
-    const std::string directions =
-        DescribeNullDirections(reduced, solved->dependent, expand);
-    return Status(
-        StatusCode::kUnidentifiable,
-        "the observations do not determine " + names +
-            " beyond the model's declared gauge" +
-            (directions.empty() ? std::string() : " (" + directions + ")") +
-            ". Typical causes: a device seen by a single "
-            "partner, a network that splits into groups linked by one pair, "
-            "or a two-coloured (bipartite) network, where devices of one "
-            "group only ever pair with devices of the other (an even ring, "
-            "two rows facing each other). Add observations of these devices "
-            "(a pair within one group), hold one of the parameters named at "
-            "a known value, or give it a prior.",
-        devices);
-  }
-  for (size_t j = 0; j < expand.size(); ++j) {
-    SetValue(expand[j], solved->x[j], ParameterStatus::kEstimated);
   }
   int64_t unreached = 0;
   std::string unreached_names;
@@ -286,6 +318,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   FitStatistics& st = outcome.statistics;
   st.observations = system_.num_rows;
   st.priors = system_.num_rows - observation_rows_;
+  // Unknowns solved for (a weak corner's count: its rows are fitted by them).
   st.unknowns = static_cast<int64_t>(expand.size());
   st.gauge_constraints = 0;
   for (const auto& dirs : component_directions_) {
@@ -329,11 +362,21 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   // components; otherwise the stage's numbering is already the whole graph's.
   bool renumber = !stage.mask.empty();
   for (int32_t u = 0; u < n && !renumber; ++u) renumber = mapping_.owner(u) < 0;
+  for (WeakPart& part : weak_parts) {
+    part.public_part.component = part.stage_component;
+  }
   if (renumber) {
     const ObservationGraph whole(obs_);
     for (ComponentGauge& g : outcome.gauge) {
       g.component = whole.component()[component_first_device_[g.component]];
     }
+    for (WeakPart& part : weak_parts) {
+      if (part.devices.empty()) continue;
+      part.public_part.component = whole.component()[part.devices.front()];
+    }
+  }
+  for (WeakPart& part : weak_parts) {
+    outcome.unidentified_parts.push_back(std::move(part.public_part));
   }
   return outcome;
 }

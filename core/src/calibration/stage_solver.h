@@ -48,6 +48,14 @@ struct StageOutcome {
   std::vector<ComponentGauge> gauge;
   FitStatistics statistics;
   std::vector<double> robust_weight;  // per observation row, NaN if unused
+  std::vector<UnidentifiedPart> unidentified_parts;  // weak corners
+};
+
+// A weak corner as the stage sees it (weak_parts.cc).
+struct WeakPart {
+  std::vector<int32_t> devices;
+  int32_t stage_component = -1;  // index into the stage's components
+  UnidentifiedPart public_part;
 };
 
 enum class Removal : uint8_t { kNone, kUnidentified, kHeld, kPinned };
@@ -147,6 +155,21 @@ class StageSolver {
   std::string DescribeNullDirections(const SparseRows& reduced,
                                      const std::vector<int32_t>& dependent,
                                      const std::vector<int32_t>& expand) const;
+  // [weak-parts] The invisible directions behind the `dependent` columns of
+  // `reduced` (compact indices, `expand` maps them to unknowns): dependent
+  // columns get Removal::kUnidentified (they leave the solve), their support
+  // is marked in invisible_, and the parts are described with notes.
+  Status FindWeakParts(const SparseRows& reduced,
+                       std::vector<int32_t> dependent,
+                       const std::vector<int32_t>& expand,
+                       std::vector<WeakPart>* parts);
+  // [weak-parts] The sum-to-zero conditions without the invisible unknowns
+  // (they have no value to sum).
+  void DropInvisibleFromConditions();
+  // The kUnidentifiable status of the old (strict) behaviour.
+  Status UnidentifiableError(const SparseRows& reduced,
+                             const std::vector<int32_t>& dependent,
+                             const std::vector<int32_t>& expand) const;
   void HoldSharedAgainstDevices(
       const std::vector<std::vector<int32_t>>& members, int32_t shared_group,
       const std::vector<int32_t>& group_of,
@@ -206,6 +229,7 @@ class StageSolver {
   std::vector<uint8_t> row_used_;   // per observation row
   std::vector<double> norm_;        // weighted column norms
   std::vector<Removal> removal_;
+  std::vector<uint8_t> invisible_;  // per unknown: moved by a weak corner
   struct Hold {
     int32_t unknown;
     SparseVector null_direction;  // in unit-scaled coordinates

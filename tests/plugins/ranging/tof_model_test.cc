@@ -270,9 +270,10 @@ TEST(TofModel, TiedBiasesWithFixedGainsRecoverOneDelayPerDevice) {
   }
 }
 
-TEST(TofModel, TiedBiasesOnABipartiteNetworkAreReportedUnidentifiable) {
+TEST(TofModel, TiedBiasesOnABipartiteNetworkAreAnErrorWhenStrict) {
   // Pairs only between {a, b} and {c, d}: δ_a,b + c and δ_c,d − c are
-  // invisible. Not a declared gauge: the solve must say so, naming devices.
+  // invisible. Not a declared gauge: a strict solve must say so, naming
+  // devices (without strict: weak_corners_test.cc).
   std::vector<std::tuple<std::string, std::string, double, double>> rows;
   for (std::string x : {"a", "b"}) {
     for (std::string y : {"c", "d"}) {
@@ -282,6 +283,7 @@ TEST(TofModel, TiedBiasesOnABipartiteNetworkAreReportedUnidentifiable) {
   }
   TofModel model({"m", true, true});
   CalibrationOptions o;
+  o.strict = true;
   Result<CalibrationResult> r = Calibrate(model, Rows(rows), o);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kUnidentifiable);

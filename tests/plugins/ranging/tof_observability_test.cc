@@ -50,7 +50,8 @@ TEST(TofObservability, RankOfAFullTestbedIsUnknownsMinusTheDeclaredGauge) {
   EXPECT_EQ(r.gauge[0].unidentified, 0);
 }
 
-TEST(TofObservability, BipartiteNullDirectionIsNamedInParameterTerms) {
+TEST(TofObservability,
+     BipartiteNullDirectionIsNamedInParameterTermsWhenStrict) {
   std::vector<std::tuple<std::string, std::string, double, double>> rows;
   for (std::string x : {"a", "b"}) {
     for (std::string y : {"c", "d"}) {
@@ -59,7 +60,9 @@ TEST(TofObservability, BipartiteNullDirectionIsNamedInParameterTerms) {
     }
   }
   const TofModel model({"m", /*tie_tx_rx=*/true, /*fixed_gain=*/true});
-  Result<CalibrationResult> r = Calibrate(model, Rows(rows), {});
+  CalibrationOptions strict;
+  strict.strict = true;
+  Result<CalibrationResult> r = Calibrate(model, Rows(rows), strict);
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kUnidentifiable);
   // δ of one side up, the other side down, every prediction unchanged.

@@ -1,0 +1,303 @@
+// Weak corners: the parts of a stage's network that the observations do not
+// determine beyond the declared gauge and the per-device holds (two devices
+// hanging off the network by one link, a two-coloured network). The solve
+// reports some columns as dependent; here the invisible directions behind
+// them are found, in parameter terms, and the unknowns they move (their
+// support) are marked invisible: those get status unidentified and no value.
+// Every unknown outside the support has one value over all least-squares
+// solutions, which the solve without the dependent columns gives.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "calibration/stage_solver.h"
+#include "macrocal/number_format.h"
+#include "macrocal/sparse_least_squares.h"
+
+namespace macrocal::calibration_internal {
+namespace {
+
+// Directions solved for one by one (and described); the support of the
+// rest comes from one solve with a combination of their columns.
+constexpr size_t kDescribedDirections = 4;
+// Unknowns whose move changes predictions by less than this, relative to
+// what the dependent column does, are rounding, not part of a direction.
+constexpr double kSupportTolerance = 1e-8;
+constexpr size_t kNamesInNote = 8;
+constexpr size_t kPartsInNotes = 5;
+
+int32_t Find(std::vector<int32_t>& parent, int32_t a) {
+  while (parent[a] != a) a = parent[a] = parent[parent[a]];
+  return a;
+}
+
+std::string List(const std::vector<std::string>& names, size_t shown) {
+  std::string s;
+  for (size_t i = 0; i < names.size() && i < shown; ++i) {
+    s += (i ? ", " : "") + names[i];
+  }
+  if (names.size() > shown) {
+    s += " and " + std::to_string(names.size() - shown) + " more";
+  }
+  return s;
+}
+
+}  // namespace
+
+Status StageSolver::FindWeakParts(const SparseRows& reduced,
+                                  std::vector<int32_t> dependent,
+                                  const std::vector<int32_t>& expand,
+                                  std::vector<WeakPart>* parts) {
+  const int32_t m = reduced.num_columns;
+  const int width = reduced.width;
+  const std::vector<double> norm = ColumnNorms(reduced);
+  std::vector<uint8_t> in_support(m, 0);
+  struct Direction {
+    int32_t column;  // the dependent column (reduced index)
+    std::vector<std::pair<double, int32_t>> moves;  // (move, column)
+  };
+  std::vector<Direction> described;
+  // Solves a_target ≈ A' z over the columns that are not dependent; when
+  // the solve finds more dependent columns they join `dependent` and the
+  // whole search restarts (A' must have full column rank).
+  for (int attempt = 0;; ++attempt) {
+    if (attempt > 8) {
+      return Status(StatusCode::kNumerical,
+                    "the rank deficiency of the stage could not be "
+                    "isolated: every solve without the dependent columns "
+                    "found more of them");
+    }
+    std::sort(dependent.begin(), dependent.end());
+    dependent.erase(std::unique(dependent.begin(), dependent.end()),
+                    dependent.end());
+    std::vector<int32_t> remap(m, 0), back;
+    std::vector<uint8_t> is_dependent(m, 0);
+    for (int32_t j : dependent) is_dependent[j] = 1;
+    for (int32_t j = 0; j < m; ++j) {
+      remap[j] = is_dependent[j] ? -1 : static_cast<int32_t>(back.size());
+      if (!is_dependent[j]) back.push_back(j);
+    }
+    SparseRows rest = reduced;
+    rest.num_columns = static_cast<int32_t>(back.size());
+    std::vector<double> coefficient(m, 0.0);
+    for (int64_t r = 0; r < rest.num_rows; ++r) {
+      for (int k = 0; k < width; ++k) {
+        int32_t& c = rest.column[r * width + k];
+        c = c < 0 ? -1 : remap[c];
+      }
+    }
+    // Fills rest.rhs with Σ coefficient[j] a_j and solves.
+    auto solve_for = [&](const std::vector<std::pair<int32_t, double>>& mix)
+        -> Result<LeastSquaresSolution> {
+      for (const auto& [j, f] : mix) coefficient[j] = f;
+      for (int64_t r = 0; r < rest.num_rows; ++r) {
+        double a = 0;
+        for (int k = 0; k < width; ++k) {
+          const int32_t c = reduced.column[r * width + k];
+          if (c >= 0 && is_dependent[c]) {
+            a += coefficient[c] * reduced.value[r * width + k];
+          }
+        }
+        rest.rhs[r] = a;
+      }
+      for (const auto& [j, f] : mix) coefficient[j] = 0.0;
+      return SolveSparseLeastSquares(rest);
+    };
+    described.clear();
+    std::fill(in_support.begin(), in_support.end(), 0);
+    bool restart = false;
+    const size_t one_by_one = std::min(dependent.size(), kDescribedDirections);
+    for (size_t t = 0; t <= one_by_one && !restart; ++t) {
+      std::vector<std::pair<int32_t, double>> mix;
+      double scale = 0;
+      if (t < one_by_one) {
+        mix.emplace_back(dependent[t], 1.0);
+        scale = norm[dependent[t]];
+      } else {
+        // The rest at once: a combination with unequal coefficients, so
+        // that no two directions cancel where both move an unknown.
+        for (size_t i = one_by_one; i < dependent.size(); ++i) {
+          const double f =
+              1.0 + std::fmod(static_cast<double>(i) * 0.6180339887, 1.0);
+          mix.emplace_back(dependent[i], f / norm[dependent[i]]);
+          scale += f;
+        }
+        if (mix.empty()) break;
+        scale /= static_cast<double>(mix.size());
+      }
+      Result<LeastSquaresSolution> z = solve_for(mix);
+      if (!z.ok()) return z.status();
+      if (!z->dependent.empty()) {
+        for (int32_t c : z->dependent) dependent.push_back(back[c]);
+        restart = true;
+        break;
+      }
+      for (const auto& [j, f] : mix) in_support[j] = 1;
+      Direction dir{mix.front().first, {{1.0, mix.front().first}}};
+      for (size_t c = 0; c < back.size(); ++c) {
+        const double move = -z->x[c];
+        if (std::abs(move) * norm[back[c]] > kSupportTolerance * scale) {
+          in_support[back[c]] = 1;
+          if (t < one_by_one) dir.moves.emplace_back(move, back[c]);
+        }
+      }
+      if (t < one_by_one) described.push_back(std::move(dir));
+    }
+    if (!restart) break;
+  }
+
+  // Mark the stage's unknowns: dependent ones leave the solve, the whole
+  // support is reported unidentified.
+  const int32_t n = mapping_.num_unknowns();
+  invisible_.assign(n, 0);
+  for (int32_t j : dependent) removal_[expand[j]] = Removal::kUnidentified;
+  for (int32_t j = 0; j < m; ++j) {
+    if (in_support[j]) invisible_[expand[j]] = 1;
+  }
+
+  // Parts: devices moved by one direction, or observed together, belong to
+  // one part.
+  std::vector<int32_t> parent(num_devices_);
+  std::iota(parent.begin(), parent.end(), 0);
+  std::vector<uint8_t> device_invisible(num_devices_, 0);
+  for (int32_t u = 0; u < n; ++u) {
+    if (invisible_[u] && mapping_.owner(u) >= 0) {
+      device_invisible[mapping_.owner(u)] = 1;
+    }
+  }
+  for (const Direction& dir : described) {
+    int32_t first = -1;
+    for (const auto& [move, c] : dir.moves) {
+      const int32_t owner = mapping_.owner(expand[c]);
+      if (owner < 0) continue;
+      if (first < 0) first = owner;
+      parent[Find(parent, owner)] = Find(parent, first);
+    }
+  }
+  std::vector<int64_t> touching(num_devices_, 0);
+  for (int64_t r = 0; r < observation_rows_; ++r) {
+    const int32_t a = obs_.source[row_of_[r]], b = obs_.target[row_of_[r]];
+    if (device_invisible[a] && device_invisible[b]) {
+      parent[Find(parent, a)] = Find(parent, b);
+    }
+    touching[a] += device_invisible[a];
+    if (b != a) touching[b] += device_invisible[b];
+  }
+  std::vector<int32_t> component_of_unknown(n, -1);
+  for (size_t c = 0; c < component_unknowns_.size(); ++c) {
+    for (int32_t u : component_unknowns_[c]) {
+      component_of_unknown[u] = static_cast<int32_t>(c);
+    }
+  }
+  std::vector<int32_t> part_of(num_devices_, -1);
+  parts->clear();
+  for (int32_t d = 0; d < num_devices_; ++d) {
+    if (!device_invisible[d]) continue;
+    const int32_t root = Find(parent, d);
+    if (part_of[root] < 0) {
+      part_of[root] = static_cast<int32_t>(parts->size());
+      parts->emplace_back();
+    }
+    WeakPart& part = (*parts)[part_of[root]];
+    part.devices.push_back(d);
+    part.public_part.devices.push_back(obs_.devices.name(d));
+    part.public_part.observations += touching[d];
+  }
+  // A row between two devices of the part was counted twice.
+  for (int64_t r = 0; r < observation_rows_; ++r) {
+    const int32_t a = obs_.source[row_of_[r]], b = obs_.target[row_of_[r]];
+    if (a != b && device_invisible[a] && device_invisible[b] &&
+        Find(parent, a) == Find(parent, b)) {
+      --(*parts)[part_of[Find(parent, a)]].public_part.observations;
+    }
+  }
+  for (int32_t u = 0; u < n; ++u) {
+    const int32_t owner = mapping_.owner(u);
+    // A shared unknown in the support goes with the first part.
+    const int32_t p =
+        owner >= 0
+            ? (device_invisible[owner] ? part_of[Find(parent, owner)] : -1)
+            : (invisible_[u] && !parts->empty() ? 0 : -1);
+    if (p < 0) continue;
+    UnidentifiedPart& pub = (*parts)[p].public_part;
+    if (removal_[u] == Removal::kNone || invisible_[u]) ++pub.unknowns;
+    if (invisible_[u]) {
+      pub.parameters.push_back(UnknownName(u));
+      if ((*parts)[p].stage_component < 0) {
+        (*parts)[p].stage_component = component_of_unknown[u];
+      }
+    }
+  }
+  for (int32_t j : dependent) {
+    const int32_t owner = mapping_.owner(expand[j]);
+    const int32_t p =
+        owner >= 0 ? part_of[Find(parent, owner)] : (parts->empty() ? -1 : 0);
+    if (p >= 0) ++(*parts)[p].public_part.invisible_directions;
+  }
+  for (Direction& dir : described) {
+    const int32_t owner = mapping_.owner(expand[dir.column]);
+    const int32_t p =
+        owner >= 0 ? part_of[Find(parent, owner)] : (parts->empty() ? -1 : 0);
+    if (p < 0) continue;
+    std::stable_sort(dir.moves.begin(), dir.moves.end(),
+                     [](const auto& a, const auto& b) {
+                       return std::abs(a.first) > std::abs(b.first);
+                     });
+    std::string text;
+    const size_t listed = std::min<size_t>(dir.moves.size(), 6);
+    for (size_t i = 0; i < listed; ++i) {
+      text += (i ? ", " : "") + UnknownName(expand[dir.moves[i].second]) +
+              " by " + FormatSignificant(dir.moves[i].first, 6);
+    }
+    if (dir.moves.size() > listed) {
+      text += " and " + std::to_string(dir.moves.size() - listed) + " more";
+    }
+    (*parts)[p].public_part.directions.push_back(
+        "changing " + text + " together leaves every prediction unchanged");
+  }
+
+  // Notes: one per part (the first few), then one for the rest.
+  for (size_t p = 0; p < parts->size() && p < kPartsInNotes; ++p) {
+    const UnidentifiedPart& pub = (*parts)[p].public_part;
+    std::string note =
+        "weak corner: the observations do not determine " +
+        std::to_string(pub.parameters.size()) + " parameter(s) of " +
+        std::to_string(pub.devices.size()) + " device(s) (" +
+        List(pub.devices, kNamesInNote) +
+        ") beyond the model's declared gauge: " +
+        std::to_string(pub.observations) + " observation(s) touch them for " +
+        std::to_string(pub.unknowns) + " unknown(s), " +
+        std::to_string(pub.invisible_directions) +
+        " direction(s) of them invisible";
+    if (!pub.directions.empty()) note += " (" + pub.directions.front() + ")";
+    note += ". " + List(pub.parameters, kNamesInNote) +
+            " are reported unidentified (no value); the other devices' "
+            "values do not depend on them. Observations of these devices with "
+            "more partners, a held value or a prior on one of them would "
+            "determine them";
+    notes_.push_back(std::move(note));
+  }
+  if (parts->size() > kPartsInNotes) {
+    notes_.push_back(
+        "weak corner: " + std::to_string(parts->size() - kPartsInNotes) +
+        " more part(s) of the network are not determined; the "
+        "parameter file lists every part");
+  }
+  return Status::Ok();
+}
+
+void StageSolver::DropInvisibleFromConditions() {
+  for (auto& conds : component_conditions_) {
+    for (SparseVector& b : conds) {
+      b.erase(
+          std::remove_if(b.begin(), b.end(),
+                         [&](const auto& e) { return invisible_[e.first]; }),
+          b.end());
+    }
+  }
+}
+
+}  // namespace macrocal::calibration_internal
