@@ -20,9 +20,10 @@
 namespace macrocal::calibration_internal {
 namespace {
 
-// Directions solved for one by one (and described); the support of the
-// rest comes from one solve with a combination of their columns.
-constexpr size_t kDescribedDirections = 4;
+// Directions solved for one by one to describe them (one factorisation
+// each); the support of all comes from one solve with a combination of the
+// dependent columns.
+constexpr size_t kDescribedDirections = 2;
 // Unknowns whose move changes predictions by less than this, relative to
 // what the dependent column does, are rounding, not part of a direction.
 constexpr double kSupportTolerance = 1e-8;
@@ -60,93 +61,118 @@ Status StageSolver::FindWeakParts(const SparseRows& reduced,
     std::vector<std::pair<double, int32_t>> moves;  // (move, column)
   };
   std::vector<Direction> described;
-  // Solves a_target ≈ A' z over the columns that are not dependent; when
-  // the solve finds more dependent columns they join `dependent` and the
-  // whole search restarts (A' must have full column rank).
-  for (int attempt = 0;; ++attempt) {
-    if (attempt > 8) {
-      return Status(StatusCode::kNumerical,
-                    "the rank deficiency of the stage could not be "
-                    "isolated: every solve without the dependent columns "
-                    "found more of them");
-    }
+  // The rest: `reduced` without the dependent columns, whose right-hand side
+  // is set to a combination of the dependent columns before each solve.
+  std::vector<uint8_t> is_dependent(m, 0);
+  std::vector<int32_t> remap(m, 0), back;
+  SparseRows rest;
+  std::vector<double> coefficient(m, 0.0);
+  auto build_rest = [&] {
     std::sort(dependent.begin(), dependent.end());
     dependent.erase(std::unique(dependent.begin(), dependent.end()),
                     dependent.end());
-    std::vector<int32_t> remap(m, 0), back;
-    std::vector<uint8_t> is_dependent(m, 0);
+    std::fill(is_dependent.begin(), is_dependent.end(), 0);
     for (int32_t j : dependent) is_dependent[j] = 1;
+    back.clear();
     for (int32_t j = 0; j < m; ++j) {
       remap[j] = is_dependent[j] ? -1 : static_cast<int32_t>(back.size());
       if (!is_dependent[j]) back.push_back(j);
     }
-    SparseRows rest = reduced;
+    rest = reduced;
     rest.num_columns = static_cast<int32_t>(back.size());
-    std::vector<double> coefficient(m, 0.0);
     for (int64_t r = 0; r < rest.num_rows; ++r) {
       for (int k = 0; k < width; ++k) {
         int32_t& c = rest.column[r * width + k];
         c = c < 0 ? -1 : remap[c];
       }
     }
-    // Fills rest.rhs with Σ coefficient[j] a_j and solves.
-    auto solve_for = [&](const std::vector<std::pair<int32_t, double>>& mix)
-        -> Result<LeastSquaresSolution> {
-      for (const auto& [j, f] : mix) coefficient[j] = f;
-      for (int64_t r = 0; r < rest.num_rows; ++r) {
-        double a = 0;
-        for (int k = 0; k < width; ++k) {
-          const int32_t c = reduced.column[r * width + k];
-          if (c >= 0 && is_dependent[c]) {
-            a += coefficient[c] * reduced.value[r * width + k];
-          }
-        }
-        rest.rhs[r] = a;
-      }
-      for (const auto& [j, f] : mix) coefficient[j] = 0.0;
-      return SolveSparseLeastSquares(rest);
-    };
-    described.clear();
-    std::fill(in_support.begin(), in_support.end(), 0);
-    bool restart = false;
-    const size_t one_by_one = std::min(dependent.size(), kDescribedDirections);
-    for (size_t t = 0; t <= one_by_one && !restart; ++t) {
-      std::vector<std::pair<int32_t, double>> mix;
-      double scale = 0;
-      if (t < one_by_one) {
-        mix.emplace_back(dependent[t], 1.0);
-        scale = norm[dependent[t]];
-      } else {
-        // The rest at once: a combination with unequal coefficients, so
-        // that no two directions cancel where both move an unknown.
-        for (size_t i = one_by_one; i < dependent.size(); ++i) {
-          const double f =
-              1.0 + std::fmod(static_cast<double>(i) * 0.6180339887, 1.0);
-          mix.emplace_back(dependent[i], f / norm[dependent[i]]);
-          scale += f;
-        }
-        if (mix.empty()) break;
-        scale /= static_cast<double>(mix.size());
-      }
-      Result<LeastSquaresSolution> z = solve_for(mix);
-      if (!z.ok()) return z.status();
-      if (!z->dependent.empty()) {
-        for (int32_t c : z->dependent) dependent.push_back(back[c]);
-        restart = true;
-        break;
-      }
-      for (const auto& [j, f] : mix) in_support[j] = 1;
-      Direction dir{mix.front().first, {{1.0, mix.front().first}}};
-      for (size_t c = 0; c < back.size(); ++c) {
-        const double move = -z->x[c];
-        if (std::abs(move) * norm[back[c]] > kSupportTolerance * scale) {
-          in_support[back[c]] = 1;
-          if (t < one_by_one) dir.moves.emplace_back(move, back[c]);
+  };
+  // Solves Σ f_j a_j ≈ A' z over the columns that are not dependent.
+  auto solve_for = [&](const std::vector<std::pair<int32_t, double>>& mix)
+      -> Result<LeastSquaresSolution> {
+    for (const auto& [j, f] : mix) coefficient[j] = f;
+    for (int64_t r = 0; r < rest.num_rows; ++r) {
+      double a = 0;
+      for (int k = 0; k < width; ++k) {
+        const int32_t c = reduced.column[r * width + k];
+        if (c >= 0 && is_dependent[c]) {
+          a += coefficient[c] * reduced.value[r * width + k];
         }
       }
-      if (t < one_by_one) described.push_back(std::move(dir));
+      rest.rhs[r] = a;
     }
-    if (!restart) break;
+    for (const auto& [j, f] : mix) coefficient[j] = 0.0;
+    return SolveSparseLeastSquares(rest);
+  };
+  // Every dependent column at once, with unequal coefficients (so that no
+  // two directions cancel where both move an unknown), each column scaled
+  // to unit norm; `scale` is what the combination does to the predictions.
+  auto combination = [&](double* scale) {
+    std::vector<std::pair<int32_t, double>> mix;
+    *scale = 0;
+    for (size_t i = 0; i < dependent.size(); ++i) {
+      const double f =
+          1.0 + std::fmod(static_cast<double>(i) * 0.6180339887, 1.0);
+      mix.emplace_back(dependent[i], f / norm[dependent[i]]);
+      *scale += f;
+    }
+    *scale /= static_cast<double>(std::max<size_t>(1, mix.size()));
+    return mix;
+  };
+  // 1. The whole dependent set: the solver names one dependent column per
+  // failed factorisation, so solve until the rest has full rank (each round
+  // adds at least one column; at most m rounds). The last solve gives the
+  // support of every invisible direction at once.
+  LeastSquaresSolution all;
+  double all_scale = 0;
+  build_rest();
+  for (;;) {
+    Result<LeastSquaresSolution> z = solve_for(combination(&all_scale));
+    if (!z.ok()) return z.status();
+    if (z->dependent.empty()) {
+      all = std::move(z).value();
+      break;
+    }
+    const size_t before = dependent.size();
+    for (int32_t c : z->dependent) dependent.push_back(back[c]);
+    build_rest();
+    if (dependent.size() == before || back.empty()) {
+      return Status(StatusCode::kNumerical,
+                    "the rank deficiency of the stage could not be isolated: "
+                    "the solve without the dependent columns found no new "
+                    "one");
+    }
+  }
+  for (int32_t j : dependent) in_support[j] = 1;
+  for (size_t c = 0; c < back.size(); ++c) {
+    if (std::abs(all.x[c]) * norm[back[c]] > kSupportTolerance * all_scale) {
+      in_support[back[c]] = 1;
+    }
+  }
+  // 2. The first directions one by one, to describe them (a single one is
+  // the combination already).
+  const size_t one_by_one = std::min(dependent.size(), kDescribedDirections);
+  for (size_t t = 0; t < one_by_one; ++t) {
+    const int32_t j = dependent[t];
+    LeastSquaresSolution single;
+    if (dependent.size() == 1) {
+      single = all;
+      // The combination was a_j / norm_j (coefficient 1): z for a_j itself.
+      for (double& x : single.x) x *= norm[j];
+    } else {
+      Result<LeastSquaresSolution> z = solve_for({{j, 1.0}});
+      if (!z.ok()) return z.status();
+      if (!z->dependent.empty()) break;  // cannot happen: A' has full rank
+      single = std::move(z).value();
+    }
+    Direction dir{j, {{1.0, j}}};
+    for (size_t c = 0; c < back.size(); ++c) {
+      const double move = -single.x[c];
+      if (std::abs(move) * norm[back[c]] > kSupportTolerance * norm[j]) {
+        dir.moves.emplace_back(move, back[c]);
+      }
+    }
+    described.push_back(std::move(dir));
   }
 
   // Mark the stage's unknowns: dependent ones leave the solve, the whole

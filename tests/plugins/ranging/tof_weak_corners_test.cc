@@ -120,8 +120,7 @@ TEST(TofWeakCorners, TheRestFitsAsWithoutTheCornerWhoseParametersAreNamed) {
     for (int64_t i = 0; i < with.size(); ++i) {
       const bool corner = with.devices.name(with.source[i]) == "b" ||
                           with.devices.name(with.target[i]) == "b";
-      if (corner) EXPECT_TRUE(std::isnan(cal[i])) << "row " << i;
-      if (!corner) EXPECT_FALSE(std::isnan(cal[i])) << "row " << i;
+      EXPECT_EQ(std::isnan(cal[i]), corner) << "row " << i;
     }
   }
 }
