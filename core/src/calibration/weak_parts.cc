@@ -20,10 +20,10 @@
 namespace macrocal::calibration_internal {
 namespace {
 
-// Directions solved for one by one to describe them (one factorisation
-// each); the support of all comes from one solve with a combination of the
-// dependent columns.
-constexpr size_t kDescribedDirections = 2;
+// Parts whose first direction is solved for on its own to describe it (one
+// factorisation each); the support of all comes from one solve with a
+// combination of the dependent columns.
+constexpr size_t kDescribedParts = 5;
 // Unknowns whose move changes predictions by less than this, relative to
 // what the dependent column does, are rounding, not part of a direction.
 constexpr double kSupportTolerance = 1e-8;
@@ -149,32 +149,6 @@ Status StageSolver::FindWeakParts(const SparseRows& reduced,
       in_support[back[c]] = 1;
     }
   }
-  // 2. The first directions one by one, to describe them (a single one is
-  // the combination already).
-  const size_t one_by_one = std::min(dependent.size(), kDescribedDirections);
-  for (size_t t = 0; t < one_by_one; ++t) {
-    const int32_t j = dependent[t];
-    LeastSquaresSolution single;
-    if (dependent.size() == 1) {
-      single = all;
-      // The combination was a_j / norm_j (coefficient 1): z for a_j itself.
-      for (double& x : single.x) x *= norm[j];
-    } else {
-      Result<LeastSquaresSolution> z = solve_for({{j, 1.0}});
-      if (!z.ok()) return z.status();
-      if (!z->dependent.empty()) break;  // cannot happen: A' has full rank
-      single = std::move(z).value();
-    }
-    Direction dir{j, {{1.0, j}}};
-    for (size_t c = 0; c < back.size(); ++c) {
-      const double move = -single.x[c];
-      if (std::abs(move) * norm[back[c]] > kSupportTolerance * norm[j]) {
-        dir.moves.emplace_back(move, back[c]);
-      }
-    }
-    described.push_back(std::move(dir));
-  }
-
   // Mark the stage's unknowns: dependent ones leave the solve, the whole
   // support is reported unidentified.
   const int32_t n = mapping_.num_unknowns();
@@ -184,23 +158,15 @@ Status StageSolver::FindWeakParts(const SparseRows& reduced,
     if (in_support[j]) invisible_[expand[j]] = 1;
   }
 
-  // Parts: devices moved by one direction, or observed together, belong to
-  // one part.
+  // Parts: the support's devices joined by their observations (a direction
+  // whose support falls apart into pieces no row joins is one direction per
+  // piece, so a part is where directions live).
   std::vector<int32_t> parent(num_devices_);
   std::iota(parent.begin(), parent.end(), 0);
   std::vector<uint8_t> device_invisible(num_devices_, 0);
   for (int32_t u = 0; u < n; ++u) {
     if (invisible_[u] && mapping_.owner(u) >= 0) {
       device_invisible[mapping_.owner(u)] = 1;
-    }
-  }
-  for (const Direction& dir : described) {
-    int32_t first = -1;
-    for (const auto& [move, c] : dir.moves) {
-      const int32_t owner = mapping_.owner(expand[c]);
-      if (owner < 0) continue;
-      if (first < 0) first = owner;
-      parent[Find(parent, owner)] = Find(parent, first);
     }
   }
   std::vector<int64_t> touching(num_devices_, 0);
@@ -262,6 +228,38 @@ Status StageSolver::FindWeakParts(const SparseRows& reduced,
     const int32_t p =
         owner >= 0 ? part_of[Find(parent, owner)] : (parts->empty() ? -1 : 0);
     if (p >= 0) ++(*parts)[p].public_part.invisible_directions;
+  }
+  // 2. One direction per part (the first parts), solved for on its own to
+  // describe it (a single one is the combination already).
+  std::vector<uint8_t> part_described(parts->size(), 0);
+  for (int32_t j : dependent) {
+    const int32_t owner = mapping_.owner(expand[j]);
+    const int32_t p =
+        owner >= 0 ? part_of[Find(parent, owner)] : (parts->empty() ? -1 : 0);
+    if (p < 0 || static_cast<size_t>(p) >= kDescribedParts ||
+        part_described[p]) {
+      continue;
+    }
+    part_described[p] = 1;
+    LeastSquaresSolution single;
+    if (dependent.size() == 1) {
+      single = all;
+      // The combination was a_j / norm_j (coefficient 1): z for a_j itself.
+      for (double& x : single.x) x *= norm[j];
+    } else {
+      Result<LeastSquaresSolution> z = solve_for({{j, 1.0}});
+      if (!z.ok()) return z.status();
+      if (!z->dependent.empty()) continue;  // A' has full rank: not expected
+      single = std::move(z).value();
+    }
+    Direction dir{j, {{1.0, j}}};
+    for (size_t c = 0; c < back.size(); ++c) {
+      const double move = -single.x[c];
+      if (std::abs(move) * norm[back[c]] > kSupportTolerance * norm[j]) {
+        dir.moves.emplace_back(move, back[c]);
+      }
+    }
+    described.push_back(std::move(dir));
   }
   for (Direction& dir : described) {
     const int32_t owner = mapping_.owner(expand[dir.column]);
