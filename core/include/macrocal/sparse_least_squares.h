@@ -107,6 +107,11 @@ struct LeastSquaresOptions {
   // equations N z = g; fail when max_iterations do not get there.
   double iterative_tolerance = 1e-10;
   int iterative_max_iterations = 500;
+  // The iterative solvers cannot see a rank deficiency in their pivots: a
+  // second solve from another start names the unknowns whose values depend
+  // on the start as `dependent` (all columns of their groups). Costs one
+  // more solve (no second set-up).
+  bool iterative_rank_check = true;
   // Non-null: also compute entries of (AᵀWA)⁻¹ (see above).
   const CovarianceRequest* covariance = nullptr;
 };

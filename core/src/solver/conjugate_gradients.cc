@@ -176,7 +176,36 @@ struct IterationOutcome {
   int iterations = 0;
   double relative_residual = 0;
   std::string description;
+  // The rank check: transformed unknowns whose value depends on the start.
+  std::vector<int32_t> start_dependent;
 };
+
+// The rank check. Conjugate gradients on a singular (consistent) system
+// still converge, but leave the null-space part of the start, moved by the
+// preconditioner, in the answer. A second solve from a pseudo-random start
+// (entries in [−1, 1], in the whitened variables whose scale is 1) agrees
+// with the first on every unknown the data determine, to about the
+// tolerance times the condition; unknowns that differ by more than
+// kStartDependence are moved by an invisible direction.
+constexpr double kStartDependence = 1e-3;
+
+double StartValue(int32_t c) {
+  uint64_t x = static_cast<uint64_t>(c) * 0x9e3779b97f4a7c15ULL + 1;
+  x = (x ^ (x >> 31)) * 0xbf58476d1ce4e5b9ULL;
+  x ^= x >> 29;
+  return static_cast<double>(x >> 11) * 0x1.0p-52 - 1.0;
+}
+
+std::vector<int32_t> StartDependent(const double* first, const double* second,
+                                    int32_t n) {
+  std::vector<int32_t> out;
+  for (int32_t c = 0; c < n; ++c) {
+    if (!(std::abs(first[c] - second[c]) <= kStartDependence)) {
+      out.push_back(c);
+    }
+  }
+  return out;
+}
 
 // hypre: PCG with one V-cycle of BoomerAMG per iteration. PMIS coarsening
 // with one level of aggressive coarsening (multipass interpolation there),
@@ -263,6 +292,14 @@ Result<IterationOutcome> RunAmgPcg(const SparseRows& rows,
   HYPRE_PCGGetNumIterations(pcg, &iterations);
   HYPRE_PCGGetFinalRelativeResidualNorm(pcg, &outcome.relative_residual);
   outcome.iterations = iterations;
+  if (options.iterative_rank_check &&
+      outcome.relative_residual <= options.iterative_tolerance) {
+    std::vector<double> first(xd, xd + n);
+    for (int32_t c = 0; c < n; ++c) xd[c] = StartValue(c);
+    HYPRE_ParCSRPCGSolve(pcg, par_matrix, par_b, par_x);
+    outcome.start_dependent = StartDependent(first.data(), xd, n);
+    std::copy(first.begin(), first.end(), xd);
+  }
   const HYPRE_Int levels =
       hypre_ParAMGDataNumLevels(reinterpret_cast<hypre_ParAMGData*>(amg));
   HYPRE_BoomerAMGDestroy(amg);
@@ -322,6 +359,13 @@ Result<IterationOutcome> RunJacobiPcg(const SparseRows& rows,
   IterationOutcome outcome;
   outcome.iterations = static_cast<int>(cg.iterations());
   outcome.relative_residual = cg.error();
+  if (options.iterative_rank_check &&
+      outcome.relative_residual <= options.iterative_tolerance) {
+    Eigen::VectorXd start(n);
+    for (int32_t c = 0; c < n; ++c) start[c] = StartValue(c);
+    const Eigen::VectorXd second = cg.solveWithGuess(rhs, start);
+    outcome.start_dependent = StartDependent(solved.data(), second.data(), n);
+  }
   z->resize(n);
   for (int32_t c = 0; c < n; ++c) {
     (*z)[c] = solved[c] * (*sign)[functions.group[c]];
@@ -358,6 +402,17 @@ Result<LeastSquaresSolution> SolveByConjugateGradients(
             FormatSignificant(outcome->relative_residual, 3) +
             "); the system may be nearly singular: the direct solver "
             "(--solver direct) names what the data cannot determine");
+  }
+  if (!outcome->start_dependent.empty()) {
+    // Every column of a group a dependent unknown belongs to (the whitening
+    // mixes a group's columns).
+    std::vector<uint8_t> group_hit(functions.num_groups, 0);
+    for (int32_t c : outcome->start_dependent) {
+      group_hit[functions.group[c]] = 1;
+    }
+    for (int32_t c = 0; c < n; ++c) {
+      if (group_hit[functions.group[c]]) solution.dependent.push_back(c);
+    }
   }
   const Clock::time_point t0 = Clock::now();
   solution.x = OriginalVariables(functions, z);

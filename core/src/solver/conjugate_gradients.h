@@ -20,9 +20,10 @@
 // Stops when ‖g − N z‖ ≤ tolerance · ‖g‖ for the transformed normal
 // equations (g = Bᵀc) and fails when the iteration limit comes first. The
 // solution reports the iterations and the achieved optimality
-// ‖Aᵀ W (b − A x)‖ / ‖Aᵀ W b‖ in the original variables. No pivots, hence
-// no detection of dependent columns: the caller removes what the data
-// cannot determine first.
+// ‖Aᵀ W (b − A x)‖ / ‖Aᵀ W b‖ in the original variables. There are no
+// pivots: dependent columns are found by a second solve from another start
+// (LeastSquaresOptions::iterative_rank_check), and the whole support of an
+// invisible direction is named, not one column of it.
 #ifndef MACROCAL_SOLVER_CONJUGATE_GRADIENTS_H_
 #define MACROCAL_SOLVER_CONJUGATE_GRADIENTS_H_
 
