@@ -79,6 +79,7 @@ int RunFit(const FitArgs& args) {
   if (!aggregation.ok()) return Fail(cmd, aggregation.status());
   request.aggregate = *aggregation;
   if (args.exclude_faults) request.exclude_faults = args.faults.options;
+  request.keep_input_rows = !args.residuals.empty();
   if (*aggregation != Aggregation::kNone && !args.residuals.empty()) {
     return Fail(cmd, InvalidArgument("--residuals lists input rows; it cannot "
                                      "be combined with --aggregate"));

@@ -1,5 +1,8 @@
 #include "macrocal/device_registry.h"
 
+#include <algorithm>
+#include <cstring>
+
 namespace macrocal {
 namespace {
 
@@ -64,23 +67,84 @@ std::string QuotedForMessage(std::string_view text) {
   return out + "'";
 }
 
+uint64_t DeviceRegistry::HashOf(std::string_view id) {
+  // Eight bytes at a time, each word mixed by a multiply and a shift (ids
+  // are short: "n60867", "rx-12", a MAC address).
+  constexpr uint64_t kMul = 0x9E3779B97F4A7C15ULL;
+  uint64_t h = id.size() * kMul;
+  const char* p = id.data();
+  size_t n = id.size();
+  const auto mix = [&](uint64_t word) {
+    h = (h ^ word) * kMul;
+    h ^= h >> 29;
+  };
+  for (; n >= 8; p += 8, n -= 8) {
+    uint64_t word;
+    std::memcpy(&word, p, 8);
+    mix(word);
+  }
+  if (n > 0) {
+    uint64_t word = 0;
+    std::memcpy(&word, p, n);
+    mix(word);
+  }
+  h *= 0xff51afd7ed558ccdULL;
+  return h ^ (h >> 32);
+}
+
+void DeviceRegistry::Grow(size_t slots) {
+  slots_.assign(slots, 0);
+  const size_t mask = slots - 1;
+  for (size_t k = 0; k < names_.size(); ++k) {
+    const uint64_t hash = HashOf(names_[k]);
+    size_t i = static_cast<size_t>(hash) & mask;
+    while (slots_[i] != 0) i = (i + 1) & mask;
+    slots_[i] = (hash & 0xFFFFFFFF00000000ULL) | (k + 1);
+  }
+}
+
 int32_t DeviceRegistry::Intern(std::string_view id) {
-  auto it = index_.find(id);
-  if (it != index_.end()) return it->second;
-  const int32_t index = size();
-  names_.emplace_back(id);
-  index_.emplace(names_.back(), index);
-  return index;
+  if (2 * (names_.size() + 1) > slots_.size()) {
+    Grow(std::max<size_t>(64, 2 * slots_.size()));
+  }
+  const uint64_t hash = HashOf(id);
+  const uint64_t tag = hash & 0xFFFFFFFF00000000ULL;
+  const size_t mask = slots_.size() - 1;
+  for (size_t i = static_cast<size_t>(hash) & mask;; i = (i + 1) & mask) {
+    const uint64_t slot = slots_[i];
+    if (slot == 0) {
+      const int32_t index = size();
+      names_.emplace_back(id);
+      slots_[i] = tag | static_cast<uint64_t>(index + 1);
+      return index;
+    }
+    if ((slot & 0xFFFFFFFF00000000ULL) == tag) {
+      const int32_t index = static_cast<int32_t>(slot & 0xFFFFFFFFULL) - 1;
+      if (names_[static_cast<size_t>(index)] == id) return index;
+    }
+  }
 }
 
 int32_t DeviceRegistry::Find(std::string_view id) const {
-  auto it = index_.find(id);
-  return it == index_.end() ? -1 : it->second;
+  if (slots_.empty()) return -1;
+  const uint64_t hash = HashOf(id);
+  const uint64_t tag = hash & 0xFFFFFFFF00000000ULL;
+  const size_t mask = slots_.size() - 1;
+  for (size_t i = static_cast<size_t>(hash) & mask;; i = (i + 1) & mask) {
+    const uint64_t slot = slots_[i];
+    if (slot == 0) return -1;
+    if ((slot & 0xFFFFFFFF00000000ULL) == tag) {
+      const int32_t index = static_cast<int32_t>(slot & 0xFFFFFFFFULL) - 1;
+      if (names_[static_cast<size_t>(index)] == id) return index;
+    }
+  }
 }
 
 void DeviceRegistry::Reserve(size_t n) {
   names_.reserve(n);
-  index_.reserve(n);
+  size_t slots = 64;
+  while (slots < 2 * n) slots *= 2;
+  if (slots > slots_.size()) Grow(slots);
 }
 
 }  // namespace macrocal

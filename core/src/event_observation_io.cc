@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <string>
 #include <string_view>
-#include <unordered_map>
+#include <memory>
+#include <utility>
+#include <vector>
 
 namespace macrocal {
 namespace {
@@ -14,8 +16,8 @@ namespace {
 class Span {
  public:
   // Fails naming `where` when `v` is too far from an earlier number.
-  Status Add(const ExactNumber& v, const std::string& where,
-             std::string_view what, std::string_view text, int64_t line) {
+  Status Add(const ExactNumber& v, const CsvReader& reader, int column,
+             const std::string& what, std::string_view text, int64_t line) {
     if (line_lo_ < 0) {
       lo_ = hi_ = v.whole;
       line_lo_ = line_hi_ = line;
@@ -26,7 +28,7 @@ class Span {
     if (__builtin_sub_overflow(hi, lo, &span)) {
       const int64_t other = v.whole < lo_ ? line_hi_ : line_lo_;
       return InvalidInput(
-          where + ": " + std::string(what) + " " + QuotedForMessage(text) +
+          reader.Where(column) + ": " + what + " " + QuotedForMessage(text) +
           " is more than 9223372036854775807 units (2^63 - 1) away from the "
           "reading or truth on line " +
           std::to_string(other) +
@@ -49,7 +51,67 @@ class Span {
   int64_t line_lo_ = -1, line_hi_ = -1;
 };
 
-Status MissingColumn(const CsvTable& table, const std::string& column,
+// The first line of each (event, device) key: open addressing, linear
+// probing, grown at half full.
+class FirstLines {
+ public:
+  // The line already listed for `key`, or -1 after listing `line` for it.
+  int64_t Insert(uint64_t key, int64_t line) {
+    if (2 * (used_ + 1) > slots_.size()) Grow();
+    const size_t mask = slots_.size() - 1;
+    for (size_t i = Hash(key) & mask;; i = (i + 1) & mask) {
+      Slot& slot = slots_[i];
+      if (slot.line < 0) {
+        slot = Slot{key, line};
+        ++used_;
+        return -1;
+      }
+      if (slot.key == key) return slot.line;
+    }
+  }
+
+ private:
+  struct Slot {
+    uint64_t key = 0;
+    int64_t line = -1;
+  };
+  static size_t Hash(uint64_t key) {
+    key ^= key >> 33;
+    key *= 0xff51afd7ed558ccdULL;
+    key ^= key >> 33;
+    return static_cast<size_t>(key);
+  }
+  void Grow() {
+    std::vector<Slot> old = std::move(slots_);
+    slots_.assign(std::max<size_t>(64, old.size() * 2), Slot{});
+    used_ = 0;
+    for (const Slot& slot : old) {
+      if (slot.line >= 0) Insert(slot.key, slot.line);
+    }
+  }
+  std::vector<Slot> slots_;
+  size_t used_ = 0;
+};
+
+// An exact number field, with ParseExactNumber's message when it is not one.
+Result<ExactNumber> ReadExact(const CsvReader& reader, int column,
+                              std::string_view what) {
+  static const std::string kNowhere;
+  const std::string_view text = reader.Field(column);
+  Result<ExactNumber> fast = ParseExactNumber(text, kNowhere, what);
+  if (fast.ok()) return fast;
+  return ParseExactNumber(text, reader.Where(column), what);
+}
+
+Result<double> ReadDouble(const CsvReader& reader, int column,
+                          std::string_view what) {
+  double value = 0;
+  const std::string_view text = reader.Field(column);
+  if (TryParseFiniteDouble(text, &value)) return value;
+  return ParseFiniteDouble(text, reader.Where(column), what);
+}
+
+Status MissingColumn(const CsvReader& table, const std::string& column,
                      const EventColumns& columns, const std::string& why) {
   std::string have;
   for (const auto& h : table.header()) have += (have.empty() ? "" : ", ") + h;
@@ -62,7 +124,7 @@ Status MissingColumn(const CsvTable& table, const std::string& column,
 }  // namespace
 
 Result<EventObservations> ReadEventObservations(
-    const CsvTable& table, const EventColumns& columns,
+    CsvReader& table, const EventColumns& columns,
     const EventReadOptions& options) {
   const int c_event = table.ColumnIndex(columns.event);
   const int c_device = table.ColumnIndex(columns.device);
@@ -83,64 +145,70 @@ Result<EventObservations> ReadEventObservations(
     return MissingColumn(table, columns.truth, columns,
                          ", which this command needs (the known answer)");
   }
-  if (table.num_rows() == 0 && !options.allow_empty) {
-    return InvalidInput(table.name() +
-                        ": no observations (the file has a header only)");
-  }
   EventObservations obs;
   std::vector<double>& corrections = obs.correction;
-  const int64_t n = table.num_rows();
-  obs.event.reserve(n);
-  obs.device.reserve(n);
-  obs.value.reserve(n);
-  obs.input_row.reserve(n);
-  std::unordered_map<std::string, int32_t> event_index;
-  std::unordered_map<int64_t, int64_t> seen;  // event·2^32 + device → row
+  // Room for the whole file once a few thousand rows tell the bytes per row.
+  constexpr int64_t kSampleRows = 4096;
+  const auto reserve = [&](int64_t n) {
+    obs.event.reserve(n);
+    obs.device.reserve(n);
+    obs.value.reserve(n);
+    obs.input_row.reserve(n);
+  };
+  reserve(kSampleRows);
+  DeviceRegistry event_index;
+  FirstLines seen;  // event·2^32 + device → line
   Span span;
-  for (int64_t row = 0; row < n; ++row) {
-    const std::string_view ev = table.Field(row, c_event);
-    const std::string_view id = table.Field(row, c_device);
-    auto [it, fresh] = event_index.emplace(
-        std::string(ev), static_cast<int32_t>(obs.event_ids.size()));
-    if (fresh) {
+  Status read_status;
+  while (table.Next(&read_status)) {
+    const int64_t row = table.row();
+    if (row == kSampleRows) {
+      const int64_t estimate = table.EstimatedRows();
+      reserve(estimate + estimate / 32);
+    }
+    const std::string_view ev = table.Field(c_event);
+    const std::string_view id = table.Field(c_device);
+    const int32_t known_events = event_index.size();
+    const int32_t e = event_index.Intern(ev);
+    if (e >= known_events) {
       if (const char* why = InvalidDeviceId(ev)) {
-        return InvalidInput(table.Where(row, c_event) + ": event id " +
+        return InvalidInput(table.Where(c_event) + ": event id " +
                             QuotedForMessage(ev) + " " + why);
       }
       obs.event_ids.emplace_back(ev);
     }
-    const int32_t e = it->second;
     const int32_t known = obs.devices.size();
     const int32_t d = obs.devices.Intern(id);
     if (d >= known) {
       if (const char* why = InvalidDeviceId(id)) {
-        return InvalidInput(table.Where(row, c_device) + ": " +
+        return InvalidInput(table.Where(c_device) + ": " +
                             columns.device_kind + " id " +
                             QuotedForMessage(id) + " " + why);
       }
     }
-    const int64_t key = (static_cast<int64_t>(e) << 32) | d;
-    if (auto [s, ok] = seen.emplace(key, row); !ok) {
-      return InvalidInput(table.Where(row, c_device) + ": " +
+    const int64_t line = table.line();
+    const uint64_t key = (static_cast<uint64_t>(e) << 32) |
+                         static_cast<uint32_t>(d);
+    if (const int64_t first = seen.Insert(key, line); first >= 0) {
+      return InvalidInput(table.Where(c_device) + ": " +
                           columns.device_kind + " " + QuotedForMessage(id) +
                           " is listed twice for event " + QuotedForMessage(ev) +
                           " (first on line " +
-                          std::to_string(table.LineNumber(s->second)) + ")");
+                          std::to_string(first) +
+                          ")");
     }
-    const int64_t line = table.LineNumber(row);
-    const std::string_view text = table.Field(row, c_value);
-    Result<ExactNumber> raw =
-        ParseExactNumber(text, table.Where(row, c_value), columns.value);
+    const std::string_view text = table.Field(c_value);
+    Result<ExactNumber> raw = ReadExact(table, c_value, columns.value);
     if (!raw.ok()) return raw.status();
     ExactNumber value = *raw;
     if (c_correction >= 0) {
-      const std::string_view correction_text = table.Field(row, c_correction);
-      Result<ExactNumber> correction = ParseExactNumber(
-          correction_text, table.Where(row, c_correction), columns.correction);
+      const std::string_view correction_text = table.Field(c_correction);
+      Result<ExactNumber> correction =
+          ReadExact(table, c_correction, columns.correction);
       if (!correction.ok()) return correction.status();
       corrections.push_back(correction->ToDouble());
       if (!Subtract(*raw, *correction, &value)) {
-        return InvalidInput(table.Where(row, c_correction) + ": " +
+        return InvalidInput(table.Where(c_correction) + ": " +
                             columns.value + " " + QuotedForMessage(text) +
                             " minus " + columns.correction + " " +
                             QuotedForMessage(correction_text) +
@@ -148,7 +216,7 @@ Result<EventObservations> ReadEventObservations(
                             "a 64-bit integer");
       }
     }
-    if (Status s = span.Add(value, table.Where(row, c_value),
+    if (Status s = span.Add(value, table, c_value,
                             c_correction >= 0 ? columns.value + " (minus its " +
                                                     columns.correction + ")"
                                               : columns.value,
@@ -157,32 +225,28 @@ Result<EventObservations> ReadEventObservations(
       return s;
     }
     if (c_truth >= 0) {
-      const std::string_view truth_text = table.Field(row, c_truth);
-      Result<ExactNumber> truth = ParseExactNumber(
-          truth_text, table.Where(row, c_truth), columns.truth);
+      const std::string_view truth_text = table.Field(c_truth);
+      Result<ExactNumber> truth = ReadExact(table, c_truth, columns.truth);
       if (!truth.ok()) return truth.status();
-      if (Status s = span.Add(*truth, table.Where(row, c_truth), columns.truth,
-                              truth_text, line);
+      if (Status s =
+              span.Add(*truth, table, c_truth, columns.truth, truth_text, line);
           !s.ok()) {
         return s;
       }
       obs.truth.push_back(*truth);
     }
     if (c_weight >= 0) {
-      Result<double> w =
-          ParseFiniteDouble(table.Field(row, c_weight),
-                            table.Where(row, c_weight), columns.weight);
+      Result<double> w = ReadDouble(table, c_weight, columns.weight);
       if (!w.ok()) return w.status();
       if (!(*w > 0)) {
-        return InvalidInput(table.Where(row, c_weight) + ": " + columns.weight +
+        return InvalidInput(table.Where(c_weight) + ": " + columns.weight +
                             " must be > 0, found " +
-                            QuotedForMessage(table.Field(row, c_weight)));
+                            QuotedForMessage(table.Field(c_weight)));
       }
       obs.weight.push_back(*w);
     }
     if (c_order >= 0) {
-      Result<double> o = ParseFiniteDouble(
-          table.Field(row, c_order), table.Where(row, c_order), columns.order);
+      Result<double> o = ReadDouble(table, c_order, columns.order);
       if (!o.ok()) return o.status();
       obs.order.push_back(*o);
     }
@@ -190,6 +254,12 @@ Result<EventObservations> ReadEventObservations(
     obs.device.push_back(d);
     obs.value.push_back(value);
     obs.input_row.push_back(row);
+  }
+  if (!read_status.ok()) return read_status;
+  const int64_t n = obs.size();
+  if (n == 0 && !options.allow_empty) {
+    return InvalidInput(table.name() +
+                        ": no observations (the file has a header only)");
   }
   if (n > 0 && options.require_shared_event) {
     std::vector<int32_t> readings(obs.event_ids.size(), 0);
@@ -203,6 +273,15 @@ Result<EventObservations> ReadEventObservations(
     }
   }
   return obs;
+}
+
+Result<EventObservations> ReadEventObservations(
+    const CsvTable& table, const EventColumns& columns,
+    const EventReadOptions& options) {
+  Result<std::unique_ptr<CsvReader>> reader =
+      CsvReader::FromText(table.text(), table.name());
+  if (!reader.ok()) return reader.status();
+  return ReadEventObservations(**reader, columns, options);
 }
 
 }  // namespace macrocal

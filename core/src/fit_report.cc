@@ -311,7 +311,12 @@ Result<std::string> FitResidualsCsv(const FitOutcome& fit) {
         "residuals list input rows; they cannot be written after repeated "
         "measurements were aggregated");
   }
-  const CsvTable& table = fit.data.table;
+  const InputRows& table = fit.data.table;
+  if (!table.has_raw_rows()) {
+    return InvalidArgument(
+        "residuals list input rows: the fit must keep them "
+        "(FitRequest::keep_input_rows)");
+  }
   const bool pairs = fit.model.kind() == ObservationKind::kPairs;
   std::vector<double> residual(table.num_rows(), NAN);
   std::vector<double> weight(table.num_rows(), NAN);

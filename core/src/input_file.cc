@@ -28,21 +28,6 @@ std::string Bytes(size_t n) {
   return std::to_string(n) + " bytes";
 }
 
-// Closes the descriptor on every path out (standard input stays open).
-class Descriptor {
- public:
-  explicit Descriptor(int fd) : fd_(fd) {}
-  ~Descriptor() {
-    if (fd_ > 0) ::close(fd_);
-  }
-  Descriptor(const Descriptor&) = delete;
-  Descriptor& operator=(const Descriptor&) = delete;
-  int get() const { return fd_; }
-
- private:
-  int fd_;
-};
-
 // 1-based line and column of byte `offset` of `text`.
 std::string Position(const std::string& text, size_t offset) {
   const size_t line = 1 + static_cast<size_t>(std::count(
@@ -76,11 +61,12 @@ size_t DefaultInputByteLimit() {
   return limit / 2;
 }
 
-Result<std::string> ReadInputFile(const std::string& path,
-                                  const InputLimits& limits) {
+InputDescriptor::~InputDescriptor() {
+  if (fd_ > 0) ::close(fd_);
+}
+
+Status OpenInput(const std::string& path, InputDescriptor* input) {
   const std::string name = InputName(path);
-  const size_t max_bytes =
-      limits.max_bytes > 0 ? limits.max_bytes : DefaultInputByteLimit();
   int fd = 0;
   if (path != "-") {
     do {
@@ -95,7 +81,7 @@ Result<std::string> ReadInputFile(const std::string& path,
                     name + ": cannot open (" + ErrnoText(error) + ")");
     }
   }
-  const Descriptor descriptor(fd);
+  input->fd_ = fd;
   struct stat info {};
   if (::fstat(fd, &info) != 0) {
     return Status(StatusCode::kIoError,
@@ -104,7 +90,22 @@ Result<std::string> ReadInputFile(const std::string& path,
   if (S_ISDIR(info.st_mode)) {
     return InvalidInput(name + ": is a directory, not a file");
   }
-  const bool regular = S_ISREG(info.st_mode);
+  input->regular_ = S_ISREG(info.st_mode);
+  input->size_ = input->regular_ ? static_cast<uint64_t>(info.st_size) : 0;
+  return Status::Ok();
+}
+
+Result<std::string> ReadInputFile(const std::string& path,
+                                  const InputLimits& limits) {
+  const std::string name = InputName(path);
+  const size_t max_bytes =
+      limits.max_bytes > 0 ? limits.max_bytes : DefaultInputByteLimit();
+  InputDescriptor input;
+  if (Status s = OpenInput(path, &input); !s.ok()) return s;
+  const int fd = input.fd();
+  const bool regular = input.regular();
+  struct stat info {};
+  info.st_size = static_cast<off_t>(input.size());
   if (regular && static_cast<uint64_t>(info.st_size) > max_bytes) {
     return InvalidInput(
         name + ": the file (" + Bytes(static_cast<size_t>(info.st_size)) +

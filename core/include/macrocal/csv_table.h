@@ -25,6 +25,10 @@
 
 namespace macrocal {
 
+namespace csv_internal {
+struct Record;
+}  // namespace csv_internal
+
 class CsvTable {
  public:
   // The longest record accepted, in bytes (a line, or the lines a quoted
@@ -54,6 +58,8 @@ class CsvTable {
   std::string_view RawRow(int64_t row) const;
   // The raw header line, without its line ending.
   std::string_view RawHeader() const { return raw_header_; }
+  // The whole text as given (to read it again record by record, CsvReader).
+  const std::string& text() const { return text_; }
   // 1-based line number of a data row in the file (header is line 1).
   int64_t LineNumber(int64_t row) const { return row_line_[row]; }
 
@@ -83,26 +89,14 @@ class CsvTable {
     uint64_t offset;
     uint64_t length;
   };
-  // One record's fields while parsing: (start, length) pairs relative to the
-  // record start, the length with kEscapedBit for fields listed in `escapes`
-  // (as column, offset, length).
-  struct Record {
-    std::vector<uint32_t> extents;
-    std::vector<Escape> escapes;
-    size_t end = 0;   // one past the last byte, before the line ending
-    size_t next = 0;  // start of the next line
-    int64_t lines = 0;
-  };
   static constexpr uint32_t kEscapedBit = uint32_t{1} << 31;
   static constexpr uint16_t kNarrowEscapedBit = uint16_t{1} << 15;
   static constexpr size_t kMaxNarrowRow = 0x7FFF;
 
   // Parses text_ (after a leading byte-order mark, if any) into the members.
   Status ParseText();
-  // Parses the record starting at text_[begin] (on line `line`) into *record.
-  Status ParseRecord(size_t begin, int64_t line, Record* record);
-  Status BareCarriageReturn(int64_t line, uint32_t column) const;
-  void AppendRow(size_t begin, int64_t line, const Record& record);
+  void AppendRow(size_t begin, int64_t line,
+                 const csv_internal::Record& record);
   void Widen();
   uint64_t RowBegin(int64_t row) const;
   // The raw extent of a field relative to its row: for a quoted field the
@@ -134,6 +128,11 @@ class CsvTable {
 Result<double> ParseFiniteDouble(std::string_view text,
                                  const std::string& where,
                                  std::string_view what);
+
+// The fast path of ParseFiniteDouble: true with *value set when `text` is
+// a finite double in range; false when ParseFiniteDouble must say why not
+// (or must round a value beyond double range).
+bool TryParseFiniteDouble(std::string_view text, double* value);
 
 // Quotes a field for CSV output when it contains ',', '"', '\r' or '\n'.
 std::string CsvEscape(std::string_view field);

@@ -1,12 +1,16 @@
 // Dataset: the observations a model reads from one input file, of the
-// model's kind (pairs or events), with the table they came from (so that
-// outputs can carry every input column through unchanged).
+// model's kind (pairs or events), with what outputs need of the table they
+// came from (its header, the line of each row and, when asked for, each
+// row's raw text, so that outputs can carry every input column through
+// unchanged). The file is read as a stream (csv_reader.h).
 #ifndef MACROCAL_DATASET_H_
 #define MACROCAL_DATASET_H_
 
 #include <string>
 
 #include "macrocal/csv_table.h"
+#include "macrocal/input_rows.h"
+#include "macrocal/progress.h"
 #include "macrocal/event_observations.h"
 #include "macrocal/model_instance.h"
 #include "macrocal/observations.h"
@@ -17,10 +21,14 @@ namespace macrocal {
 struct DatasetOptions {
   bool require_truth = false;  // the known-answer column must be there
   bool ignore_truth = false;   // do not read it (nor weights): apply
+  // Keep every row's raw text (InputRows::RawRow): outputs that carry the
+  // input columns through (apply, fit residuals).
+  bool keep_raw_rows = false;
+  ProgressSink* progress = nullptr;  // told of the reading; may be null
 };
 
 struct Dataset {
-  CsvTable table;
+  InputRows table;
   ObservationKind kind = ObservationKind::kPairs;
   PairObservations pairs;    // kind pairs
   EventObservations events;  // kind events
@@ -41,7 +49,7 @@ struct Dataset {
 // Reads `path` ("-": standard input) with the model's columns.
 Result<Dataset> ReadDataset(const ModelInstance& model, const std::string& path,
                             const DatasetOptions& options = {});
-// The same from a table already read.
+// The same from a table already read (raw rows always kept).
 Result<Dataset> DatasetFromTable(const ModelInstance& model, CsvTable table,
                                  const DatasetOptions& options = {});
 

@@ -1,7 +1,9 @@
 // DeviceRegistry: device ids (opaque strings from the input) <-> dense indices.
 //
 // Indices are assigned in first-seen order, so results are reproducible for a
-// given file. Everything below the I/O layer works with indices.
+// given file. Everything below the I/O layer works with indices. Lookups go
+// through a flat open-addressing table of (hash, index) slots: one probe
+// sequence in one array, and a string comparison only on a full hash match.
 //
 // Ids are bytes in, the same bytes out: every reader refuses an id that is
 // empty, not valid UTF-8, or holds a NUL, CR or LF byte (InvalidDeviceId),
@@ -12,7 +14,6 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
-#include <unordered_map>
 #include <vector>
 
 namespace macrocal {
@@ -36,14 +37,11 @@ class DeviceRegistry {
   void Reserve(size_t n);
 
  private:
-  struct Hash {
-    using is_transparent = void;
-    size_t operator()(std::string_view s) const {
-      return std::hash<std::string_view>()(s);
-    }
-  };
+  // A slot: the high 32 bits of the id's hash and index + 1 (0: empty).
+  static uint64_t HashOf(std::string_view id);
+  void Grow(size_t slots);
   std::vector<std::string> names_;
-  std::unordered_map<std::string, int32_t, Hash, std::equal_to<>> index_;
+  std::vector<uint64_t> slots_;  // size a power of two, at most half full
 };
 
 }  // namespace macrocal

@@ -20,6 +20,7 @@
 
 #include <string>
 
+#include "macrocal/csv_reader.h"
 #include "macrocal/csv_table.h"
 #include "macrocal/event_observations.h"
 #include "macrocal/status.h"
@@ -46,6 +47,12 @@ struct EventReadOptions {
   bool require_shared_event = true;
 };
 
+// Reads the records `reader` has left (all of them, when it was just
+// opened).
+Result<EventObservations> ReadEventObservations(
+    CsvReader& reader, const EventColumns& columns,
+    const EventReadOptions& options = {});
+// The same from a table in memory.
 Result<EventObservations> ReadEventObservations(
     const CsvTable& table, const EventColumns& columns,
     const EventReadOptions& options = {});

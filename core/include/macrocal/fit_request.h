@@ -31,6 +31,7 @@
 #include "macrocal/dataset.h"
 #include "macrocal/fault_options.h"
 #include "macrocal/model_instance.h"
+#include "macrocal/progress.h"
 #include "macrocal/registry.h"
 #include "macrocal/repeated_observations.h"
 
@@ -50,6 +51,10 @@ struct FitRequest {
   Aggregation aggregate = Aggregation::kNone;  // pair models only
   // Set: detect faults first and fit without the readings excluded.
   std::optional<FaultOptions> exclude_faults;
+  // Keep every input row's text, for FitResidualsCsv.
+  bool keep_input_rows = false;
+  // Told of each stage (reading, assembling, solving...); may be null.
+  ProgressSink* progress = nullptr;
 };
 
 // What an event fit counts that the pair machinery does not.

@@ -20,6 +20,7 @@
 #define MACROCAL_INPUT_FILE_H_
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include "macrocal/status.h"
@@ -37,6 +38,30 @@ std::string InputName(const std::string& path);
 // The whole content of `path` (see the header comment).
 Result<std::string> ReadInputFile(const std::string& path,
                                   const InputLimits& limits = {});
+
+// An input opened for reading: the descriptor (standard input for "-"),
+// closed on destruction unless it is standard input.
+class InputDescriptor {
+ public:
+  InputDescriptor() = default;
+  InputDescriptor(const InputDescriptor&) = delete;
+  InputDescriptor& operator=(const InputDescriptor&) = delete;
+  ~InputDescriptor();
+
+  int fd() const { return fd_; }
+  bool regular() const { return regular_; }  // a regular file
+  uint64_t size() const { return size_; }    // of a regular file, else 0
+
+ private:
+  friend Status OpenInput(const std::string& path, InputDescriptor* input);
+  int fd_ = -1;
+  bool regular_ = false;
+  uint64_t size_ = 0;
+};
+
+// Opens `path` for reading ("-": standard input); fails as ReadInputFile
+// does for a missing or unreadable file or a directory.
+Status OpenInput(const std::string& path, InputDescriptor* input);
 
 // Half of the memory this process may use, in bytes.
 size_t DefaultInputByteLimit();

@@ -10,6 +10,7 @@
 #ifndef MACROCAL_PAIR_OBSERVATION_IO_H_
 #define MACROCAL_PAIR_OBSERVATION_IO_H_
 
+#include "macrocal/csv_reader.h"
 #include "macrocal/csv_table.h"
 #include "macrocal/model.h"
 #include "macrocal/observations.h"
@@ -22,6 +23,12 @@ struct PairReadOptions {
   bool allow_empty = false;        // accept a table with no rows
 };
 
+// Reads the records `reader` has left (all of them, when it was just
+// opened).
+Result<PairObservations> ReadPairObservations(CsvReader& reader,
+                                              const PairColumns& columns,
+                                              const PairReadOptions& options);
+// The same from a table in memory.
 Result<PairObservations> ReadPairObservations(const CsvTable& table,
                                               const PairColumns& columns,
                                               const PairReadOptions& options);

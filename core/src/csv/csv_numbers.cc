@@ -24,6 +24,20 @@ std::string Quoted(std::string_view text) {
 
 }  // namespace
 
+bool TryParseFiniteDouble(std::string_view text, double* value) {
+  const char* first = text.data();
+  const char* const last = first + text.size();
+  if (first == last) return false;
+  if (*first == '+') {
+    ++first;
+    if (first == last || *first == '-') return false;
+  }
+  const std::from_chars_result result =
+      std::from_chars(first, last, *value, std::chars_format::general);
+  return result.ec == std::errc() && result.ptr == last &&
+         std::isfinite(*value);
+}
+
 Result<double> ParseFiniteDouble(std::string_view text,
                                  const std::string& where,
                                  std::string_view what) {

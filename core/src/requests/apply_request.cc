@@ -101,9 +101,10 @@ Result<ApplyOutcome> Apply(const Registry& registry,
   }
   DatasetOptions read;
   read.ignore_truth = true;
+  read.keep_raw_rows = true;
   Result<Dataset> data = ReadDataset(*model, request.input, read);
   if (!data.ok()) return data.status();
-  const CsvTable& table = data->table;
+  const InputRows& table = data->table;
   if (table.ColumnIndex(request.column) >= 0) {
     return InvalidInput(table.name() + ":1: the input already has a column '" +
                         request.column + "' (choose another name)");

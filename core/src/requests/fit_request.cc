@@ -44,6 +44,8 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
   read.require_truth =
       model->kind() == ObservationKind::kPairs &&
       (options.method != Method::kNone || request.exclude_faults.has_value());
+  read.keep_raw_rows = request.keep_input_rows;
+  read.progress = request.progress;
   Result<Dataset> data = ReadDataset(*model, request.input, read);
   if (!data.ok()) return data.status();
   FitOutcome out;
