@@ -8,6 +8,7 @@
 #include "macrocal/apply_request.h"
 #include "macrocal/atomic_file.h"
 #include "macrocal/output_paths.h"
+#include "progress_line.h"
 
 namespace macrocal::cli {
 namespace {
@@ -16,6 +17,7 @@ struct ApplyArgs {
   const Registry* registry = nullptr;
   ApplyRequest request;
   std::string output = "-";
+  ProgressFlags progress;
 };
 
 int RunApply(const ApplyArgs& args) {
@@ -30,7 +32,11 @@ int RunApply(const ApplyArgs& args) {
     return Fail(cmd, InvalidArgument("--params and the input cannot both be "
                                      "standard input ('-')"));
   }
-  Result<ApplyOutcome> applied = Apply(*args.registry, args.request);
+  std::unique_ptr<ProgressLine> progress = args.progress.MakeSink();
+  ApplyRequest request = args.request;
+  request.progress = progress.get();
+  Result<ApplyOutcome> applied = Apply(*args.registry, request);
+  progress.reset();  // ends the progress line
   if (!applied.ok()) return Fail(cmd, applied.status());
   if (Status s = WriteFileAtomically(args.output, applied->csv); !s.ok()) {
     return Fail(cmd, s);
@@ -58,6 +64,7 @@ void AddApplyCommand(CLI::App& app, const CommandLine& line, Action* run) {
       ->capture_default_str();
   cmd->add_option("--column", args->request.column, "name of the added column")
       ->capture_default_str();
+  args->progress.Add(cmd);
   cmd->callback([args, run] { *run = [args] { return RunApply(*args); }; });
 }
 

@@ -8,6 +8,7 @@
 #include "macrocal/atomic_file.h"
 #include "macrocal/compare_request.h"
 #include "macrocal/output_paths.h"
+#include "progress_line.h"
 
 namespace macrocal::cli {
 namespace {
@@ -27,6 +28,7 @@ struct CompareArgs {
   std::string reference;
   std::string reference_receiver;
   std::string loss = "squared";
+  ProgressFlags progress;
 };
 
 // "5", "0", "blocked" (5 blocks) or "blocked:K".
@@ -86,7 +88,10 @@ int RunCompare(const CompareArgs& args) {
   if (args.format != "text" && args.format != "json") {
     return Fail(cmd, InvalidArgument("--format must be text or json"));
   }
+  std::unique_ptr<ProgressLine> progress = args.progress.MakeSink();
+  request.progress = progress.get();
   Result<CompareOutcome> compared = Compare(*args.registry, request);
+  progress.reset();  // ends the progress line
   if (!compared.ok()) return Fail(cmd, compared.status());
   const std::string content =
       args.format == "json"
@@ -145,6 +150,7 @@ void AddCompareCommand(CLI::App& app, const CommandLine& line, Action* run) {
       ->capture_default_str();
   cmd->add_option("--format", args->format, "text or json")
       ->capture_default_str();
+  args->progress.Add(cmd);
   // The model's own flags last: the command's flags keep their names.
   args->model = AddNamedModelFlags(cmd, line.argc, line.argv, *line.registry,
                                    &args->model_flags);

@@ -12,6 +12,7 @@
 #include "macrocal/fit_request.h"
 #include "macrocal/number_format.h"
 #include "macrocal/output_paths.h"
+#include "progress_line.h"
 
 namespace macrocal::cli {
 namespace {
@@ -34,6 +35,7 @@ struct FitArgs {
   ConstraintFlags constraints;
   bool exclude_faults = false;
   FaultFlags faults;
+  ProgressFlags progress;
 };
 
 int RunFit(const FitArgs& args) {
@@ -94,7 +96,10 @@ int RunFit(const FitArgs& args) {
   if (format != "text" && format != "json" && format != "csv") {
     return Fail(cmd, InvalidArgument("--format must be text, json or csv"));
   }
+  std::unique_ptr<ProgressLine> progress = args.progress.MakeSink();
+  request.progress = progress.get();
   Result<FitOutcome> fit = Fit(*args.registry, request);
+  progress.reset();  // ends the progress line
   if (!fit.ok()) return Fail(cmd, fit.status());
   std::string content;
   if (format == "json") {
@@ -173,6 +178,7 @@ void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run) {
                   "tuning constant in robust-scale units (0: 1.345 huber, "
                   "2.385 cauchy, 4.685 tukey)")
       ->capture_default_str();
+  args->progress.Add(cmd);
   cmd->add_option("--residuals", args->residuals,
                   "also write every input row with its residual (and robust "
                   "weight) (CSV)");

@@ -1,7 +1,12 @@
 #include "macrocal/device_registry.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
+#include <memory>
+#include <new>
 
 namespace macrocal {
 namespace {
@@ -92,14 +97,63 @@ uint64_t DeviceRegistry::HashOf(std::string_view id) {
   return h ^ (h >> 32);
 }
 
+DeviceRegistry::Slot DeviceRegistry::KeyOf(std::string_view id, uint64_t hash) {
+  Slot key;
+  std::memcpy(&key.prefix, id.data(), std::min<size_t>(id.size(), 8));
+  key.tag = static_cast<uint32_t>(hash >> 40) << 8 |
+            static_cast<uint32_t>(std::min<size_t>(id.size(), 255));
+  return key;
+}
+
+DeviceRegistry::Slot& DeviceRegistry::Probe(std::string_view id,
+                                            const Slot& key, uint64_t hash) {
+  const size_t mask = slots_.size() - 1;
+  for (size_t i = static_cast<size_t>(hash) & mask;; i = (i + 1) & mask) {
+    Slot& slot = slots_[i];
+    if (slot.index == 0) return slot;
+    if (slot.tag == key.tag && slot.prefix == key.prefix &&
+        (id.size() <= 8 || names_[static_cast<size_t>(slot.index - 1)] == id)) {
+      return slot;
+    }
+  }
+}
+
+template <typename T>
+T* DeviceRegistry::TableAllocator<T>::allocate(size_t n) {
+  constexpr size_t kHuge = size_t{2} << 20;
+  const size_t bytes = n * sizeof(T);
+  if (bytes < kHuge) return std::allocator<T>().allocate(n);
+  const size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+  void* p = std::aligned_alloc(kHuge, rounded);
+  if (p == nullptr) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+  ::madvise(p, rounded, MADV_HUGEPAGE);  // advice: failure changes nothing
+#endif
+  return static_cast<T*>(p);
+}
+
+template <typename T>
+void DeviceRegistry::TableAllocator<T>::deallocate(T* p, size_t n) {
+  if (n * sizeof(T) < (size_t{2} << 20)) {
+    std::allocator<T>().deallocate(p, n);
+  } else {
+    std::free(p);
+  }
+}
+
+// Every user of the table (an implicit copy in another file included).
+template struct DeviceRegistry::TableAllocator<DeviceRegistry::Slot>;
+
 void DeviceRegistry::Grow(size_t slots) {
-  slots_.assign(slots, 0);
-  const size_t mask = slots - 1;
+  slots_.clear();
+  slots_.shrink_to_fit();
+  slots_.resize(slots);
   for (size_t k = 0; k < names_.size(); ++k) {
     const uint64_t hash = HashOf(names_[k]);
-    size_t i = static_cast<size_t>(hash) & mask;
-    while (slots_[i] != 0) i = (i + 1) & mask;
-    slots_[i] = (hash & 0xFFFFFFFF00000000ULL) | (k + 1);
+    const Slot key = KeyOf(names_[k], hash);
+    Slot& slot = Probe(names_[k], key, hash);
+    slot = key;
+    slot.index = static_cast<int32_t>(k + 1);
   }
 }
 
@@ -108,36 +162,28 @@ int32_t DeviceRegistry::Intern(std::string_view id) {
     Grow(std::max<size_t>(64, 2 * slots_.size()));
   }
   const uint64_t hash = HashOf(id);
-  const uint64_t tag = hash & 0xFFFFFFFF00000000ULL;
-  const size_t mask = slots_.size() - 1;
-  for (size_t i = static_cast<size_t>(hash) & mask;; i = (i + 1) & mask) {
-    const uint64_t slot = slots_[i];
-    if (slot == 0) {
-      const int32_t index = size();
-      names_.emplace_back(id);
-      slots_[i] = tag | static_cast<uint64_t>(index + 1);
-      return index;
-    }
-    if ((slot & 0xFFFFFFFF00000000ULL) == tag) {
-      const int32_t index = static_cast<int32_t>(slot & 0xFFFFFFFFULL) - 1;
-      if (names_[static_cast<size_t>(index)] == id) return index;
-    }
-  }
+  const Slot key = KeyOf(id, hash);
+  Slot& slot = Probe(id, key, hash);
+  if (slot.index != 0) return slot.index - 1;
+  const int32_t index = size();
+  names_.emplace_back(id);
+  slot = key;
+  slot.index = index + 1;
+  return index;
+}
+
+void DeviceRegistry::Prefetch(std::string_view id) const {
+  if (slots_.empty()) return;
+  const size_t i = static_cast<size_t>(HashOf(id)) & (slots_.size() - 1);
+  __builtin_prefetch(&slots_[i]);
 }
 
 int32_t DeviceRegistry::Find(std::string_view id) const {
   if (slots_.empty()) return -1;
   const uint64_t hash = HashOf(id);
-  const uint64_t tag = hash & 0xFFFFFFFF00000000ULL;
-  const size_t mask = slots_.size() - 1;
-  for (size_t i = static_cast<size_t>(hash) & mask;; i = (i + 1) & mask) {
-    const uint64_t slot = slots_[i];
-    if (slot == 0) return -1;
-    if ((slot & 0xFFFFFFFF00000000ULL) == tag) {
-      const int32_t index = static_cast<int32_t>(slot & 0xFFFFFFFFULL) - 1;
-      if (names_[static_cast<size_t>(index)] == id) return index;
-    }
-  }
+  const Slot key = KeyOf(id, hash);
+  const Slot& slot = const_cast<DeviceRegistry*>(this)->Probe(id, key, hash);
+  return slot.index - 1;
 }
 
 void DeviceRegistry::Reserve(size_t n) {

@@ -1,9 +1,9 @@
 #include "macrocal/event_observation_io.h"
 
 #include <algorithm>
+#include <memory>
 #include <string>
 #include <string_view>
-#include <memory>
 #include <utility>
 #include <vector>
 
@@ -181,21 +181,18 @@ Result<EventObservations> ReadEventObservations(
     const int32_t d = obs.devices.Intern(id);
     if (d >= known) {
       if (const char* why = InvalidDeviceId(id)) {
-        return InvalidInput(table.Where(c_device) + ": " +
-                            columns.device_kind + " id " +
-                            QuotedForMessage(id) + " " + why);
+        return InvalidInput(table.Where(c_device) + ": " + columns.device_kind +
+                            " id " + QuotedForMessage(id) + " " + why);
       }
     }
     const int64_t line = table.line();
-    const uint64_t key = (static_cast<uint64_t>(e) << 32) |
-                         static_cast<uint32_t>(d);
+    const uint64_t key =
+        (static_cast<uint64_t>(e) << 32) | static_cast<uint32_t>(d);
     if (const int64_t first = seen.Insert(key, line); first >= 0) {
-      return InvalidInput(table.Where(c_device) + ": " +
-                          columns.device_kind + " " + QuotedForMessage(id) +
+      return InvalidInput(table.Where(c_device) + ": " + columns.device_kind +
+                          " " + QuotedForMessage(id) +
                           " is listed twice for event " + QuotedForMessage(ev) +
-                          " (first on line " +
-                          std::to_string(first) +
-                          ")");
+                          " (first on line " + std::to_string(first) + ")");
     }
     const std::string_view text = table.Field(c_value);
     Result<ExactNumber> raw = ReadExact(table, c_value, columns.value);
@@ -208,9 +205,9 @@ Result<EventObservations> ReadEventObservations(
       if (!correction.ok()) return correction.status();
       corrections.push_back(correction->ToDouble());
       if (!Subtract(*raw, *correction, &value)) {
-        return InvalidInput(table.Where(c_correction) + ": " +
-                            columns.value + " " + QuotedForMessage(text) +
-                            " minus " + columns.correction + " " +
+        return InvalidInput(table.Where(c_correction) + ": " + columns.value +
+                            " " + QuotedForMessage(text) + " minus " +
+                            columns.correction + " " +
                             QuotedForMessage(correction_text) +
                             " is out of range: its integer part does not fit "
                             "a 64-bit integer");

@@ -67,6 +67,47 @@ Result<PairObservations> ReadPairObservations(CsvReader& reader,
     if (weight >= 0) obs.weight.reserve(n);
   };
   reserve(kSampleRows);
+  // Device ids are interned in batches: the ids of kBatch rows are kept,
+  // their table entries prefetched, then interned in row order. Every check
+  // still fails in file order: before a row's error the ids of the rows
+  // before it (and its own, for the checks that follow the id check) are
+  // interned and checked.
+  constexpr size_t kBatch = 32;
+  struct PendingIds {
+    std::string id[2];  // source, target
+    int64_t line = 0;
+  };
+  std::vector<PendingIds> batch(kBatch);
+  size_t pending = 0;
+  const int id_column[2] = {source, target};
+  const auto flush = [&]() -> Status {
+    for (size_t i = 0; i < pending; ++i) {
+      obs.devices.Prefetch(batch[i].id[0]);
+      obs.devices.Prefetch(batch[i].id[1]);
+    }
+    const size_t count = pending;
+    pending = 0;
+    for (size_t i = 0; i < count; ++i) {
+      for (int j = 0; j < 2; ++j) {
+        const std::string& id = batch[i].id[j];
+        const int32_t known = obs.devices.size();
+        const int32_t index = obs.devices.Intern(id);
+        (j == 0 ? obs.source : obs.target).push_back(index);
+        if (index < known) continue;  // ids are checked once, when first seen
+        if (const char* why = InvalidDeviceId(id)) {
+          return InvalidInput(reader.WhereAt(batch[i].line, id_column[j]) +
+                              ": device id " + QuotedForMessage(id) + " " +
+                              why);
+        }
+      }
+    }
+    return Status::Ok();
+  };
+  // A row's error: the rows before it are checked first.
+  const auto fail = [&](Status error) -> Status {
+    if (Status earlier = flush(); !earlier.ok()) return earlier;
+    return error;
+  };
   Status status;
   while (reader.Next(&status)) {
     const int64_t r = reader.row();
@@ -78,65 +119,62 @@ Result<PairObservations> ReadPairObservations(CsvReader& reader,
     const std::string_view s = reader.Field(source);
     const std::string_view t = reader.Field(target);
     if (s.empty()) {
-      return InvalidInput(reader.Where(source) + ": empty device id");
+      return fail(InvalidInput(reader.Where(source) + ": empty device id"));
     }
     if (t.empty()) {
-      return InvalidInput(reader.Where(target) + ": empty device id");
+      return fail(InvalidInput(reader.Where(target) + ": empty device id"));
     }
     if (s == t) {
-      return InvalidInput(reader.Where(target) + ": device " +
-                          QuotedForMessage(s) + " is paired with itself");
+      return fail(InvalidInput(reader.Where(target) + ": device " +
+                               QuotedForMessage(s) + " is paired with itself"));
     }
     double v = 0;
     if (Status e = ReadNumber(reader, value, columns.value, &v); !e.ok()) {
-      return e;
+      return fail(e);
     }
     if (Status range = CheckMagnitude(v, reader, value); !range.ok()) {
-      return range;
+      return fail(range);
     }
-    // Ids are checked once, when first seen.
-    for (const auto& [id, column] : {std::pair{s, source}, {t, target}}) {
-      const int32_t known = obs.devices.size();
-      const int32_t index = obs.devices.Intern(id);
-      (column == source ? obs.source : obs.target).push_back(index);
-      if (index < known) continue;
-      if (const char* why = InvalidDeviceId(id)) {
-        return InvalidInput(reader.Where(column) + ": device id " +
-                            QuotedForMessage(id) + " " + why);
-      }
-    }
+    PendingIds& ids = batch[pending++];
+    ids.id[0].assign(s);
+    ids.id[1].assign(t);
+    ids.line = reader.line();
     obs.value.push_back(v);
     obs.input_row.push_back(r);
     if (reference >= 0) {
       double ref = 0;
       if (Status e = ReadNumber(reader, reference, columns.reference, &ref);
           !e.ok()) {
-        return e;
+        return fail(e);
       }
       if (Status range = CheckMagnitude(ref, reader, reference); !range.ok()) {
-        return range;
+        return fail(range);
       }
       if (columns.reference_must_be_positive && !(ref > 0)) {
-        return InvalidInput(reader.Where(reference) + ": " +
-                            columns.reference + " must be > 0, found '" +
-                            std::string(reader.Field(reference)) + "'");
+        return fail(InvalidInput(reader.Where(reference) + ": " +
+                                 columns.reference + " must be > 0, found '" +
+                                 std::string(reader.Field(reference)) + "'"));
       }
       obs.reference.push_back(ref);
     }
     if (weight >= 0) {
       double w = 0;
       if (Status e = ReadNumber(reader, weight, columns.weight, &w); !e.ok()) {
-        return e;
+        return fail(e);
       }
       if (!(w > 0)) {
-        return InvalidInput(reader.Where(weight) + ": " + columns.weight +
-                            " must be > 0, found '" +
-                            std::string(reader.Field(weight)) + "'");
+        return fail(InvalidInput(reader.Where(weight) + ": " + columns.weight +
+                                 " must be > 0, found '" +
+                                 std::string(reader.Field(weight)) + "'"));
       }
       obs.weight.push_back(w);
     }
+    if (pending == kBatch) {
+      if (Status e = flush(); !e.ok()) return e;
+    }
   }
-  if (!status.ok()) return status;
+  if (!status.ok()) return fail(status);
+  if (Status e = flush(); !e.ok()) return e;
   if (obs.size() == 0 && !options.allow_empty) {
     return InvalidInput(reader.name() +
                         ": no observations (the file has a header only)");

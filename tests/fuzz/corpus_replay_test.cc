@@ -24,6 +24,7 @@ struct Entry {
 
 const Entry kHarnesses[] = {
     {"csv_table", FuzzCsvTable},
+    {"csv_reader", FuzzCsvReader},
     {"input_file", FuzzInputFile},
     {"pair_observations", FuzzPairObservations},
     {"event_observations", FuzzEventObservations},

@@ -23,6 +23,7 @@ using Harness = void (*)(std::string_view data);
 
 // The harnesses, one per reader (their bodies are in <name>_fuzzer.cc).
 void FuzzCsvTable(std::string_view data);
+void FuzzCsvReader(std::string_view data);
 void FuzzInputFile(std::string_view data);
 void FuzzPairObservations(std::string_view data);
 void FuzzEventObservations(std::string_view data);

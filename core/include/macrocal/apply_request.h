@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "macrocal/progress.h"
 #include "macrocal/registry.h"
 #include "macrocal/status.h"
 
@@ -25,6 +26,7 @@ struct ApplyRequest {
   std::string params;  // parameter file ("-": standard input)
   std::string input;   // readings ("-": standard input)
   std::string column = "calibrated";
+  ProgressSink* progress = nullptr;  // told of the reading; may be null
 };
 
 struct ApplyOutcome {

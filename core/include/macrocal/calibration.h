@@ -50,6 +50,7 @@
 #include "macrocal/model.h"
 #include "macrocal/observations.h"
 #include "macrocal/parameter_values.h"
+#include "macrocal/progress.h"
 #include "macrocal/robust_loss.h"
 #include "macrocal/status.h"
 
@@ -114,6 +115,10 @@ struct CalibrationOptions {
   std::vector<HeldParameter> hold;
   std::vector<ParameterPrior> priors;
   int max_nonlinear_iterations = 100;  // Gauss–Newton, nonlinear models
+  // Told of the stages ("assembling", "solving" with the fraction of the
+  // method's stages done, "finishing"); may be null. Solvers may report
+  // finer fractions of "solving" through it.
+  ProgressSink* progress = nullptr;
 
   // kInvalidArgument naming the first option that cannot be used: a tuning
   // constant that is not a finite number ≥ 0, iteration limits below 1, a

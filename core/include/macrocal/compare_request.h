@@ -18,6 +18,7 @@
 
 #include "macrocal/calibration.h"
 #include "macrocal/metrics.h"
+#include "macrocal/progress.h"
 #include "macrocal/registry.h"
 #include "macrocal/repeated_observations.h"
 
@@ -29,8 +30,10 @@ struct CompareRequest {
   std::string input;
   std::vector<Method> methods;     // empty: every method of the model
   CalibrationOptions calibration;  // method ignored
-  int folds = 5;                   // 0: no held-out evaluation
-  bool blocked = false;            // event models: contiguous blocks
+  // Told of the reading; may be null (the folds' fits report nothing).
+  ProgressSink* progress = nullptr;
+  int folds = 5;         // 0: no held-out evaluation
+  bool blocked = false;  // event models: contiguous blocks
   uint64_t seed = 1;
   Aggregation aggregate = Aggregation::kNone;  // pair models
 };

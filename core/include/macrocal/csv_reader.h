@@ -42,8 +42,11 @@ class CsvReader {
   static Result<std::unique_ptr<CsvReader>> Open(const std::string& path);
   // Reads text already in memory (as CsvTable::Parse does; `name` is used in
   // messages in place of a path).
+  // With `block_bytes` > 0 the text is taken `block_bytes` at a time, as a
+  // file is read (tests: records across block boundaries).
   static Result<std::unique_ptr<CsvReader>> FromText(std::string_view text,
-                                                     std::string name);
+                                                     std::string name,
+                                                     size_t block_bytes = 0);
   ~CsvReader();
   CsvReader(const CsvReader&) = delete;
   CsvReader& operator=(const CsvReader&) = delete;
@@ -75,7 +78,9 @@ class CsvReader {
   // The current record as it appears in the file, without its line ending.
   std::string_view RawRow() const;
   // "file:line:column (column_name)" for a field of the current record.
-  std::string Where(int column) const;
+  std::string Where(int column) const { return WhereAt(record_line_, column); }
+  // The same for a field on another line.
+  std::string WhereAt(int64_t line, int column) const;
 
   // The number of data rows the whole input likely has, from the bytes
   // and rows read so far (0 when that cannot be told).
@@ -91,10 +96,13 @@ class CsvReader {
   std::string name_;
   InputDescriptor input_;
   bool from_memory_ = false;
+  std::string source_;       // FromText in blocks: the text,
+  size_t source_pos_ = 0;    // the bytes of it taken so far,
+  size_t source_block_ = 0;  // and how many at a time
   std::unique_ptr<char[]> buffer_;
   size_t capacity_ = 0;
-  size_t valid_ = 0;      // bytes in buffer_, buffer_[valid_] == '\0'
-  size_t pos_ = 0;        // start of the unparsed text (a line start)
+  size_t valid_ = 0;       // bytes in buffer_, buffer_[valid_] == '\0'
+  size_t pos_ = 0;         // start of the unparsed text (a line start)
   size_t line_begin_ = 0;  // streams: start of the latest line seen
   bool eof_ = false;
   uint64_t consumed_ = 0;  // input bytes before buffer_[0]

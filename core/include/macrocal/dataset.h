@@ -9,11 +9,11 @@
 #include <string>
 
 #include "macrocal/csv_table.h"
-#include "macrocal/input_rows.h"
-#include "macrocal/progress.h"
 #include "macrocal/event_observations.h"
+#include "macrocal/input_rows.h"
 #include "macrocal/model_instance.h"
 #include "macrocal/observations.h"
+#include "macrocal/progress.h"
 #include "macrocal/status.h"
 
 namespace macrocal {

@@ -29,6 +29,9 @@ class DeviceRegistry {
  public:
   // Index of `id`, adding it if new.
   int32_t Intern(std::string_view id);
+  // Starts loading the table entry `id` would be found in: a batch of
+  // Prefetch calls before the same Intern calls overlaps their cache misses.
+  void Prefetch(std::string_view id) const;
   // Index of `id`, or -1 when unknown.
   int32_t Find(std::string_view id) const;
   const std::string& name(int32_t index) const { return names_[index]; }
@@ -37,11 +40,35 @@ class DeviceRegistry {
   void Reserve(size_t n);
 
  private:
-  // A slot: the high 32 bits of the id's hash and index + 1 (0: empty).
+  // One entry of the table. An id of at most 8 bytes is compared in the
+  // slot itself (its bytes zero-padded in `prefix`), so a lookup touches
+  // one cache line; a longer one is compared with names_[index - 1].
+  struct Slot {
+    uint64_t prefix = 0;  // the first 8 bytes of the id, zero-padded
+    uint32_t tag = 0;     // hash bits 40-63 and min(length, 255)
+    int32_t index = 0;    // index + 1; 0: empty
+  };
   static uint64_t HashOf(std::string_view id);
+  static Slot KeyOf(std::string_view id, uint64_t hash);
+  // The slot holding `id`, or the empty slot where it would go.
+  Slot& Probe(std::string_view id, const Slot& key, uint64_t hash);
   void Grow(size_t slots);
   std::vector<std::string> names_;
-  std::vector<uint64_t> slots_;  // size a power of two, at most half full
+  // Memory for the table: 2 MiB aligned and on transparent huge pages when
+  // it is that large (the lookups are random: with 4 KiB pages nearly each
+  // one misses the TLB).
+  template <typename T>
+  struct TableAllocator {
+    using value_type = T;
+    TableAllocator() = default;
+    template <typename U>
+    TableAllocator(const TableAllocator<U>&) {}  // NOLINT: allocator rebind
+    T* allocate(size_t n);
+    void deallocate(T* p, size_t n);
+    bool operator==(const TableAllocator&) const { return true; }
+  };
+  std::vector<Slot, TableAllocator<Slot>> slots_;  // a power of two, <= half
+                                                   // full
 };
 
 }  // namespace macrocal

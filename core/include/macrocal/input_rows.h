@@ -58,7 +58,7 @@ class InputRows {
   bool keep_raw_ = false;
   int64_t rows_ = 0;
   std::vector<Jump> jumps_;
-  std::string raw_;               // raw rows, one after the other
+  std::string raw_;                // raw rows, one after the other
   std::vector<uint64_t> raw_end_;  // end of each in raw_
 };
 

@@ -75,6 +75,7 @@ Result<CalibrationResult> Calibrate(const Model& model,
                            "' is not used: the sum-to-zero gauge has none "
                            "(the reference gauge uses it)");
   }
+  ReportProgress(options.progress, "assembling", 0.0);
   Result<UserConstraints> resolved =
       ResolveUserConstraints(model, observations, options, &result.values);
   if (!resolved.ok()) return resolved.status();
@@ -210,7 +211,10 @@ Result<CalibrationResult> Calibrate(const Model& model,
       return s;
     }
   }
-  for (const Stage& stage : stages) {
+  for (size_t k = 0; k < stages.size(); ++k) {
+    const Stage& stage = stages[k];
+    ReportProgress(options.progress, "solving",
+                   static_cast<double>(k) / static_cast<double>(stages.size()));
     std::string summary;
     Result<StageOutcome> outcome =
         model.nonlinear()
@@ -259,6 +263,8 @@ Result<CalibrationResult> Calibrate(const Model& model,
       return s;
     }
   }
+  ReportProgress(options.progress, "solving", 1.0);
+  ReportProgress(options.progress, "finishing", 0.0);
   FinishResiduals(observations, rows, &result);
   if (Status s = CheckFiniteResult(model, observations, result); !s.ok()) {
     return s;

@@ -1,5 +1,3 @@
-#include "macrocal/csv_table.h"
-
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
@@ -10,6 +8,7 @@
 
 #include "csv/csv_record.h"
 #include "huge_pages.h"
+#include "macrocal/csv_table.h"
 
 namespace macrocal {
 
@@ -104,8 +103,8 @@ Status CsvTable::ParseText() {
   AdviseHugePages(row_begin_low_.data(),
                   row_begin_low_.capacity() * sizeof(uint32_t));
 
-  while (csv_internal::SkipBlankLines(base, size, true, &pos, &line,
-                                      &need_more)) {
+  while (
+      csv_internal::SkipBlankLines(base, size, true, &pos, &line, &need_more)) {
     status = csv_internal::ParseRecord(base, size, pos, line, true, name_,
                                        &unescaped_, &record, &need_more);
     if (!status.ok()) return status;

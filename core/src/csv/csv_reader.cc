@@ -44,10 +44,20 @@ Result<std::unique_ptr<CsvReader>> CsvReader::Open(const std::string& path) {
 }
 
 Result<std::unique_ptr<CsvReader>> CsvReader::FromText(std::string_view text,
-                                                       std::string name) {
+                                                       std::string name,
+                                                       size_t block_bytes) {
   std::unique_ptr<CsvReader> reader(new CsvReader());
   reader->name_ = std::move(name);
   reader->from_memory_ = true;
+  if (block_bytes > 0) {
+    reader->source_.assign(text);
+    reader->source_block_ = block_bytes;
+    reader->capacity_ = 2 * block_bytes;
+    reader->buffer_ = std::make_unique<char[]>(reader->capacity_ + 1);
+    reader->buffer_[0] = '\0';
+    if (Status s = reader->Start(); !s.ok()) return s;
+    return reader;
+  }
   reader->capacity_ = text.size();
   reader->buffer_ = std::make_unique<char[]>(text.size() + 1);
   std::memcpy(reader->buffer_.get(), text.data(), text.size());
@@ -63,8 +73,8 @@ Status CsvReader::CheckNewBytes(size_t from) {
   const char* const base = buffer_.get();
   if (const void* nul = std::memchr(base + from, '\0', valid_ - from)) {
     const size_t at = static_cast<size_t>(static_cast<const char*>(nul) - base);
-    const int64_t line = line_ + static_cast<int64_t>(
-                                     CountNewlines(base + pos_, base + at));
+    const int64_t line =
+        line_ + static_cast<int64_t>(CountNewlines(base + pos_, base + at));
     if (from_memory_) {
       return InvalidInput(name_ + ":" + std::to_string(line) +
                           ": a NUL byte: this is binary data, not a text file");
@@ -85,9 +95,8 @@ Status CsvReader::CheckNewBytes(size_t from) {
   // stream without line breaks fails at once).
   const size_t limit = CsvTable::kMaxLineBytes;
   auto too_long = [&] {
-    const int64_t line =
-        line_ + static_cast<int64_t>(
-                    CountNewlines(base + pos_, base + line_begin_));
+    const int64_t line = line_ + static_cast<int64_t>(CountNewlines(
+                                     base + pos_, base + line_begin_));
     return InvalidInput(name_ + ":" + std::to_string(line) +
                         ":1: the line is longer than " +
                         std::to_string(limit >> 20) + " MiB");
@@ -106,7 +115,7 @@ Status CsvReader::CheckNewBytes(size_t from) {
 }
 
 Status CsvReader::Refill() {
-  if (from_memory_ || eof_) {
+  if ((from_memory_ && source_block_ == 0) || eof_) {
     eof_ = true;
     return Status::Ok();
   }
@@ -117,6 +126,23 @@ Status CsvReader::Refill() {
     valid_ -= pos_;
     line_begin_ = line_begin_ >= pos_ ? line_begin_ - pos_ : 0;
     pos_ = 0;
+  }
+  if (source_block_ > 0) {
+    // Text in memory taken a block at a time.
+    const size_t n = std::min(source_block_, source_.size() - source_pos_);
+    if (capacity_ - valid_ < n) {
+      auto bigger = std::make_unique<char[]>(2 * (valid_ + n) + 1);
+      std::memcpy(bigger.get(), buffer_.get(), valid_);
+      buffer_ = std::move(bigger);
+      capacity_ = 2 * (valid_ + n);
+    }
+    std::memcpy(buffer_.get() + valid_, source_.data() + source_pos_, n);
+    source_pos_ += n;
+    const size_t from = valid_;
+    valid_ += n;
+    buffer_[valid_] = '\0';
+    eof_ = source_pos_ == source_.size();
+    return CheckNewBytes(from);
   }
   if (valid_ == capacity_) {
     // Not reached while a block holds any record the parser accepts.
@@ -155,8 +181,8 @@ Status CsvReader::Start() {
   }
   bool need_more = false;
   for (;;) {
-    if (csv_internal::SkipBlankLines(buffer_.get(), valid_, eof_, &pos_,
-                                     &line_, &need_more)) {
+    if (csv_internal::SkipBlankLines(buffer_.get(), valid_, eof_, &pos_, &line_,
+                                     &need_more)) {
       break;
     }
     if (!need_more) {
@@ -167,16 +193,15 @@ Status CsvReader::Start() {
   }
   csv_internal::Record& record = *record_;
   for (;;) {
-    Status status = csv_internal::ParseRecord(buffer_.get(), valid_, pos_,
-                                              line_, eof_, name_, &unescaped_,
-                                              &record, &need_more);
+    Status status =
+        csv_internal::ParseRecord(buffer_.get(), valid_, pos_, line_, eof_,
+                                  name_, &unescaped_, &record, &need_more);
     if (!status.ok()) return status;
     if (!need_more) break;
     if (valid_ - pos_ > CsvTable::kMaxLineBytes + 2) {
-      return InvalidInput(name_ + ":" + std::to_string(line_) +
-                          ": the line is longer than " +
-                          std::to_string(CsvTable::kMaxLineBytes >> 20) +
-                          " MiB");
+      return InvalidInput(
+          name_ + ":" + std::to_string(line_) + ": the line is longer than " +
+          std::to_string(CsvTable::kMaxLineBytes >> 20) + " MiB");
     }
     if (Status s = Refill(); !s.ok()) return s;
   }
@@ -210,19 +235,18 @@ bool CsvReader::Next(Status* status) {
         return false;
       }
     } else {
-      Status s = csv_internal::ParseRecord(buffer_.get(), valid_, pos_, line_,
-                                           eof_, name_, &unescaped_, &record,
-                                           &need_more);
+      Status s =
+          csv_internal::ParseRecord(buffer_.get(), valid_, pos_, line_, eof_,
+                                    name_, &unescaped_, &record, &need_more);
       if (!s.ok()) {
         *status = std::move(s);
         return false;
       }
       if (!need_more) break;
       if (valid_ - pos_ > CsvTable::kMaxLineBytes + 2) {
-        *status = InvalidInput(name_ + ":" + std::to_string(line_) +
-                               ": the line is longer than " +
-                               std::to_string(CsvTable::kMaxLineBytes >> 20) +
-                               " MiB");
+        *status = InvalidInput(
+            name_ + ":" + std::to_string(line_) + ": the line is longer than " +
+            std::to_string(CsvTable::kMaxLineBytes >> 20) + " MiB");
         return false;
       }
     }
@@ -233,8 +257,8 @@ bool CsvReader::Next(Status* status) {
   }
   const size_t found = record.extents.size() / 2;
   if (found != header_.size()) {
-    *status = InvalidInput(name_ + ":" + std::to_string(line_) +
-                           ": expected " + std::to_string(header_.size()) +
+    *status = InvalidInput(name_ + ":" + std::to_string(line_) + ": expected " +
+                           std::to_string(header_.size()) +
                            " fields (as in the header), found " +
                            std::to_string(found));
     return false;
@@ -250,11 +274,10 @@ bool CsvReader::Next(Status* status) {
   }
   if (progress_ != nullptr && row_ % kProgressRows == 0) {
     const uint64_t size = input_.size();
-    progress_->Update(
-        "reading",
-        size == 0 ? 0.0
-                  : static_cast<double>(consumed_ + pos_) /
-                        static_cast<double>(size));
+    progress_->Update("reading", size == 0
+                                     ? 0.0
+                                     : static_cast<double>(consumed_ + pos_) /
+                                           static_cast<double>(size));
   }
   return true;
 }
@@ -287,14 +310,15 @@ std::string_view CsvReader::RawRow() const {
   return std::string_view(row_text, static_cast<size_t>(end - row_text));
 }
 
-std::string CsvReader::Where(int column) const {
-  return name_ + ":" + std::to_string(record_line_) + ":" +
-         std::to_string(column + 1) + " (" +
-         header_[static_cast<size_t>(column)] + ")";
+std::string CsvReader::WhereAt(int64_t line, int column) const {
+  return name_ + ":" + std::to_string(line) + ":" + std::to_string(column + 1) +
+         " (" + header_[static_cast<size_t>(column)] + ")";
 }
 
 int64_t CsvReader::EstimatedRows() const {
-  const uint64_t size = from_memory_ ? capacity_ : input_.size();
+  const uint64_t size = !from_memory_       ? input_.size()
+                        : source_block_ > 0 ? source_.size()
+                                            : capacity_;
   const uint64_t read = consumed_ + pos_;
   if (size == 0 || read == 0 || row_ < 0) return 0;
   return static_cast<int64_t>(static_cast<double>(row_ + 1) *

@@ -153,6 +153,7 @@ Result<CompareOutcome> Compare(const Registry& registry,
   out.unit = model->calibrated_unit();
   out.device_kind = model->roles().front();
   DatasetOptions read;
+  read.progress = request.progress;
   read.require_truth = model->kind() == ObservationKind::kPairs;
   Result<Dataset> data = ReadDataset(*model, request.input, read);
   if (!data.ok()) return data.status();

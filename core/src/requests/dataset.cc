@@ -10,13 +10,12 @@
 namespace macrocal {
 namespace {
 
-Result<Dataset> DatasetFromReader(const ModelInstance& model,
-                                  CsvReader& reader,
+Result<Dataset> DatasetFromReader(const ModelInstance& model, CsvReader& reader,
                                   const DatasetOptions& options) {
   Dataset data;
-  data.table = InputRows(reader.name(), reader.header(),
-                         std::string(reader.RawHeader()),
-                         options.keep_raw_rows);
+  data.table =
+      InputRows(reader.name(), reader.header(), std::string(reader.RawHeader()),
+                options.keep_raw_rows);
   reader.RecordRows(&data.table);
   reader.ReportTo(options.progress);
   ReportProgress(options.progress, "reading", 0.0);

@@ -46,6 +46,7 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
       (options.method != Method::kNone || request.exclude_faults.has_value());
   read.keep_raw_rows = request.keep_input_rows;
   read.progress = request.progress;
+  options.progress = request.progress;
   Result<Dataset> data = ReadDataset(*model, request.input, read);
   if (!data.ok()) return data.status();
   FitOutcome out;
@@ -114,6 +115,7 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
     out.result = std::move(r).value();
     out.residual = out.result.residual;
   } else {
+    ReportProgress(options.progress, "solving", 0.0);
     Result<EventFitResult> r =
         CalibrateEvents(*model->event, data->events, options);
     if (!r.ok()) return r.status();
