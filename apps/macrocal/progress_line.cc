@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -29,13 +30,23 @@ ProgressLine::~ProgressLine() {
 
 void ProgressLine::Update(std::string_view stage, double fraction) {
   const auto now = std::chrono::steady_clock::now();
-  const bool new_stage = stage != stage_;
-  stage_ = stage;
-  fraction_ = std::isfinite(fraction) ? std::clamp(fraction, 0.0, 1.0) : 0.0;
-  pending_ = true;
-  if (new_stage || now - last_draw_ >= min_interval_) {
+  const double seconds = std::chrono::duration<double>(now - start_).count();
+  const double clamped =
+      std::isfinite(fraction) ? std::clamp(fraction, 0.0, 1.0) : 0.0;
+  if (stage != stage_) {
+    // The last state of the stage that ends, then the new stage at once.
+    if (pending_) Draw(seconds);
+    stage_ = stage;
+    fraction_ = clamped;
     last_draw_ = now;
-    Draw(std::chrono::duration<double>(now - start_).count());
+    Draw(seconds);
+    return;
+  }
+  fraction_ = clamped;
+  pending_ = true;
+  if (now - last_draw_ >= min_interval_) {
+    last_draw_ = now;
+    Draw(seconds);
   }
 }
 

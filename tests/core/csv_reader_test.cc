@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -78,7 +79,7 @@ void ExpectSameAsTableInBlocks(const std::string& text, size_t block) {
 }
 
 TEST(CsvReaderTest, AgreesWithTheTable) {
-  for (const std::string text : {
+  for (const std::string& text : std::vector<std::string>{
            "a,b\n1,2\n3,4\n",
            "a,b\n1,2\n3,4",
            "a,b\r\n1,2\r\n\"q\",\"r\"\r\n3, 4 \r\n",
@@ -221,7 +222,9 @@ TEST_F(CsvReaderFileTest, ProgressFractionsGrowToOne) {
     EXPECT_EQ(sink.stages[i], "reading");
     EXPECT_GE(sink.fractions[i], 0.0);
     EXPECT_LE(sink.fractions[i], 1.0);
-    if (i > 0) EXPECT_GE(sink.fractions[i], sink.fractions[i - 1]);
+    if (i > 0) {
+      EXPECT_GE(sink.fractions[i], sink.fractions[i - 1]);
+    }
   }
   EXPECT_EQ(sink.fractions.back(), 1.0);
   EXPECT_LT(sink.fractions.front(), 0.5);

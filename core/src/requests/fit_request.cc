@@ -115,7 +115,8 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
     out.result = std::move(r).value();
     out.residual = out.result.residual;
   } else {
-    ReportProgress(options.progress, "solving", 0.0);
+    // Events become pairs first (CalibrateEvents then calls Calibrate).
+    ReportProgress(options.progress, "assembling", 0.0);
     Result<EventFitResult> r =
         CalibrateEvents(*model->event, data->events, options);
     if (!r.ok()) return r.status();
