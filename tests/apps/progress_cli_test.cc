@@ -11,23 +11,18 @@ namespace {
 
 class ProgressCli : public testing::CliFixture {
  protected:
+  // A simulated network of 40 devices (the simulator's own data).
   std::string Network() const {
-    std::string csv = "transmitter,receiver,measured,truth\n";
-    for (int i = 0; i < 30; ++i) {
-      for (int j = 0; j < 30; ++j) {
-        if (i == j) continue;
-        csv += "n" + std::to_string(i) + ",n" + std::to_string(j) + "," +
-               std::to_string(10 + i + 2 * j) + ".5," +
-               std::to_string(10 + i + j) + "\n";
-      }
-    }
-    return Write("net.csv", csv);
+    const std::string path = Path("net.csv");
+    const testing::RunResult r = Run("simulate random --devices 40 -o " + path);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return path;
   }
 };
 
 TEST_F(ProgressCli, NothingOnANonTerminalWithoutTheFlag) {
   const std::string in = Network();
-  const RunResult r = Run("fit " + in + " --unit cm -o " + Path("p.json"));
+  const testing::RunResult r = Run("fit " + in + " -o " + Path("p.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err.find("macrocal: reading"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find('\r'), std::string::npos);
@@ -35,9 +30,9 @@ TEST_F(ProgressCli, NothingOnANonTerminalWithoutTheFlag) {
 
 TEST_F(ProgressCli, StageLinesWithTheFlag) {
   const std::string in = Network();
-  const RunResult plain = Run("fit " + in + " --unit cm -o " + Path("a.json"));
-  const RunResult r =
-      Run("fit " + in + " --unit cm --progress -o " + Path("b.json"));
+  const testing::RunResult plain = Run("fit " + in + " -o " + Path("a.json"));
+  const testing::RunResult r =
+      Run("fit " + in + " --progress -o " + Path("b.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // Every stage is drawn when it starts; not a terminal: no '\r', one line
   // per drawing.
@@ -54,27 +49,28 @@ TEST_F(ProgressCli, StageLinesWithTheFlag) {
 
 TEST_F(ProgressCli, QuietWins) {
   const std::string in = Network();
-  const RunResult r =
-      Run("fit " + in + " --unit cm --progress --quiet -o " + Path("p.json"));
+  const testing::RunResult r =
+      Run("fit " + in + " --progress --quiet -o " + Path("p.json"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err.find("macrocal: reading"), std::string::npos) << r.err;
 }
 
 TEST_F(ProgressCli, ApplyAndCompareTakeTheFlags) {
   const std::string in = Network();
-  ASSERT_EQ(Run("fit " + in + " --unit cm -o " + Path("p.json")).exit_code, 0);
-  const RunResult applied = Run("apply --params " + Path("p.json") + " " + in +
-                                " --progress -o " + Path("c.csv"));
+  ASSERT_EQ(Run("fit " + in + " -o " + Path("p.json")).exit_code, 0);
+  const testing::RunResult applied =
+      Run("apply --params " + Path("p.json") + " " + in + " --progress -o " +
+          Path("c.csv"));
   ASSERT_EQ(applied.exit_code, 0) << applied.err;
   EXPECT_NE(applied.err.find("macrocal: reading 100% "), std::string::npos)
       << applied.err;
-  const RunResult compared =
-      Run("compare " + in + " --unit cm --folds 2 --progress");
+  const testing::RunResult compared =
+      Run("compare " + in + " --folds 2 --progress");
   ASSERT_EQ(compared.exit_code, 0) << compared.err;
   EXPECT_NE(compared.err.find("macrocal: reading"), std::string::npos)
       << compared.err;
-  const RunResult quiet =
-      Run("compare " + in + " --unit cm --folds 2 --quiet --progress");
+  const testing::RunResult quiet =
+      Run("compare " + in + " --folds 2 --quiet --progress");
   EXPECT_EQ(quiet.err.find("macrocal: reading"), std::string::npos);
 }
 

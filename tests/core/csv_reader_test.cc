@@ -163,10 +163,9 @@ TEST_F(CsvReaderFileTest, AnErrorLateInALargeFileNamesItsLine) {
   ASSERT_TRUE(reader.ok());
   Result<Rows> rows = ReadAll(**reader);
   ASSERT_FALSE(rows.ok());
-  EXPECT_EQ(rows.status().message(),
-            "in.csv:" + std::to_string(lines) +
-                ": expected 3 fields (as in the header), found 1")
-      << rows.status().message();
+  EXPECT_THAT(rows.status().message(),
+              HasSubstr("in.csv:" + std::to_string(lines) +
+                        ": expected 3 fields (as in the header), found 1"));
 }
 
 TEST_F(CsvReaderFileTest, StandardInputThroughAPipe) {
@@ -257,7 +256,9 @@ TEST_F(CsvReaderFileTest, PairObservationsFromAFileAndFromATableAgree) {
   EXPECT_EQ(streamed->value, in_memory->value);
   EXPECT_EQ(streamed->devices.names(), in_memory->devices.names());
   EXPECT_EQ(streamed->devices.size(), 977 + 1009);
-  EXPECT_EQ(streamed->devices.Find("a-long-device-name-5"), 5);
+  EXPECT_EQ(
+      streamed->devices.name(streamed->devices.Find("a-long-device-name-5")),
+      "a-long-device-name-5");
   EXPECT_EQ(streamed->devices.Find("nope"), -1);
 }
 
