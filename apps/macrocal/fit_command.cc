@@ -1,8 +1,7 @@
 // macrocal fit: estimate every device's parameters and write them out.
+#include <chrono>
 #include <iostream>
 #include <memory>
-
-#include <chrono>
 
 #include "cli_common.h"
 #include "commands.h"
@@ -14,6 +13,7 @@
 #include "macrocal/fit_request.h"
 #include "macrocal/number_format.h"
 #include "macrocal/output_paths.h"
+#include "progress_line.h"
 
 namespace macrocal::cli {
 namespace {
@@ -38,6 +38,7 @@ struct FitArgs {
   bool strict = false;
   FaultFlags faults;
   bool timings = false;
+  ProgressFlags progress;
 };
 
 int RunFit(const FitArgs& args) {
@@ -84,6 +85,7 @@ int RunFit(const FitArgs& args) {
   if (!aggregation.ok()) return Fail(cmd, aggregation.status());
   request.aggregate = *aggregation;
   if (args.exclude_faults) request.exclude_faults = args.faults.options;
+  request.keep_input_rows = !args.residuals.empty();
   if (*aggregation != Aggregation::kNone && !args.residuals.empty()) {
     return Fail(cmd, InvalidArgument("--residuals lists input rows; it cannot "
                                      "be combined with --aggregate"));
@@ -98,7 +100,10 @@ int RunFit(const FitArgs& args) {
   if (format != "text" && format != "json" && format != "csv") {
     return Fail(cmd, InvalidArgument("--format must be text, json or csv"));
   }
+  std::unique_ptr<ProgressLine> progress = args.progress.MakeSink();
+  request.progress = progress.get();
   Result<FitOutcome> fit = Fit(*args.registry, request);
+  progress.reset();  // ends the progress line
   if (!fit.ok()) return Fail(cmd, fit.status());
   const auto report_start = std::chrono::steady_clock::now();
   std::string content;
@@ -125,8 +130,7 @@ int RunFit(const FitArgs& args) {
   if (args.timings) {
     const auto now = std::chrono::steady_clock::now();
     std::cerr << FitTimingsText(
-        *fit,
-        std::chrono::duration<double>(write_start - report_start).count(),
+        *fit, std::chrono::duration<double>(write_start - report_start).count(),
         std::chrono::duration<double>(now - write_start).count());
   }
   if (args.output != "-") {
@@ -186,6 +190,7 @@ void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run) {
                   "tuning constant in robust-scale units (0: 1.345 huber, "
                   "2.385 cauchy, 4.685 tukey)")
       ->capture_default_str();
+  args->progress.Add(cmd);
   cmd->add_option("--residuals", args->residuals,
                   "also write every input row with its residual (and robust "
                   "weight) (CSV)");

@@ -64,6 +64,7 @@
 #include "macrocal/model.h"
 #include "macrocal/observations.h"
 #include "macrocal/parameter_values.h"
+#include "macrocal/progress.h"
 #include "macrocal/robust_loss.h"
 #include "macrocal/sparse_least_squares.h"
 #include "macrocal/status.h"
@@ -138,6 +139,10 @@ struct CalibrationOptions {
   // True: a rank deficiency beyond the declared gauge and the per-device
   // holds is an error (kUnidentifiable) instead of unidentified parts.
   bool strict = false;
+  // Told of the stages ("assembling", "solving" with the fraction of the
+  // method's stages done, "finishing"); may be null. Solvers may report
+  // finer fractions of "solving" through it.
+  ProgressSink* progress = nullptr;
 
   // kInvalidArgument naming the first option that cannot be used: a tuning
   // constant that is not a finite number ≥ 0, iteration limits below 1, a

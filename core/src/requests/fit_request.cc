@@ -1,8 +1,7 @@
 #include "macrocal/fit_request.h"
 
-#include <chrono>
-
 #include <algorithm>
+#include <chrono>
 
 #include "macrocal/event_fit.h"
 #include "macrocal/faults.h"
@@ -46,6 +45,9 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
   read.require_truth =
       model->kind() == ObservationKind::kPairs &&
       (options.method != Method::kNone || request.exclude_faults.has_value());
+  read.keep_raw_rows = request.keep_input_rows;
+  read.progress = request.progress;
+  options.progress = request.progress;
   using Clock = std::chrono::steady_clock;
   auto seconds_since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
@@ -121,6 +123,8 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
     out.result = std::move(r).value();
     out.residual = out.result.residual;
   } else {
+    // Events become pairs first (CalibrateEvents then calls Calibrate).
+    ReportProgress(options.progress, "assembling", 0.0);
     Result<EventFitResult> r =
         CalibrateEvents(*model->event, data->events, options);
     if (!r.ok()) return r.status();
