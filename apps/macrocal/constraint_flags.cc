@@ -35,7 +35,7 @@ void ConstraintFlags::AddEstimateFlags(CLI::App* app) {
                   "on or off")
       ->capture_default_str();
   app->add_option("--solver", solver,
-                  "linear solver: auto (direct sparse Cholesky below 200000 "
+                  "linear solver: auto (direct sparse Cholesky below 500000 "
                   "unknowns, AMG-preconditioned conjugate gradients above), "
                   "direct or iterative")
       ->capture_default_str();

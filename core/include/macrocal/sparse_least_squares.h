@@ -102,7 +102,7 @@ struct LeastSquaresOptions {
   // above. A covariance request with the iterative solver is skipped (and
   // says so).
   LinearSolver solver = LinearSolver::kAuto;
-  int64_t iterative_min_columns = 200000;
+  int64_t iterative_min_columns = 500000;
   // Stop when ‖g − N z‖ ≤ tolerance · ‖g‖ for the (transformed) normal
   // equations N z = g; fail when max_iterations do not get there.
   double iterative_tolerance = 1e-10;
