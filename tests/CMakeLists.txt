@@ -13,6 +13,12 @@ set(MACROCAL_SHARED_DATA "${MACROCAL_SHARED_DATA_DEFAULT}" CACHE PATH
 function(macrocal_add_test_exe name labels)
   add_executable(${name} ${ARGN})
   target_compile_options(${name} PRIVATE ${MACROCAL_WARNINGS})
+  if(MACROCAL_SANITIZE)
+    # The sanitizers check the code under test (the libraries and the CLI,
+    # instrumented); the tests themselves build without instrumentation,
+    # which halves their compile time, and link the sanitizer runtimes.
+    target_compile_options(${name} PRIVATE -fno-sanitize=all)
+  endif()
   # Shared test helpers: #include "testing/...".
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # Tests of core/ see only the core (and the test models in testing/): a

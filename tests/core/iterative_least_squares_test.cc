@@ -69,6 +69,36 @@ SparseRows Network(int32_t devices, int neighbours, uint64_t seed,
   return rows;
 }
 
+// Devices `weak` (not 0) keep two of their transmitter rows, with readings
+// `spread` apart: their transmitter bias and gain columns are nearly
+// parallel, the way a device on the edge of a deployment sees two
+// neighbours at almost the same range.
+SparseRows WeakenTransmitters(const SparseRows& rows,
+                              const std::vector<int32_t>& weak, double spread) {
+  SparseRows out;
+  out.width = rows.width;
+  out.num_columns = rows.num_columns;
+  std::vector<int> kept(weak.size(), 0);
+  for (int64_t i = 0; i < rows.num_rows; ++i) {
+    const int32_t* c = &rows.column[i * 4];
+    const double* v = &rows.value[i * 4];
+    double measured = v[1];
+    bool keep = true;
+    for (size_t w = 0; w < weak.size(); ++w) {
+      if (c[0] != 2 + (weak[w] - 1) * 4) continue;
+      keep = kept[w] < 2;
+      measured = 150 + spread * kept[w]++;
+    }
+    if (!keep) continue;
+    out.column.insert(out.column.end(), c, c + 4);
+    out.value.insert(out.value.end(), {v[0], measured, v[2], measured});
+    out.rhs.push_back(rows.rhs[i]);
+    if (!rows.weight.empty()) out.weight.push_back(rows.weight[i]);
+    ++out.num_rows;
+  }
+  return out;
+}
+
 // Every column must be observed (the caller's contract): true if so.
 bool EveryColumnObserved(const SparseRows& rows) {
   std::vector<int> seen(rows.num_columns, 0);
@@ -148,6 +178,23 @@ TEST(IterativeLeastSquares, MultigridMatchesTheDirectSolveOnANetwork) {
                 1e-9 * direct.weighted_rss);
     EXPECT_THAT(amg.covariance.skipped_because, HasSubstr("iterative"));
   }
+}
+
+// A few devices whose own readings barely separate bias from gain would
+// each leave a nearly singular block that stalls conjugate gradients (at
+// 100 000 devices, five such devices doubled the iterations); they are
+// whitened on their own, and the iterations stay those of the clean network.
+TEST(IterativeLeastSquares, PoorlySeparatedDevicesDoNotStallMultigrid) {
+  const SparseRows clean = Network(3000, 20, 11, false);
+  const SparseRows rows =
+      WeakenTransmitters(clean, {100, 200, 300, 400, 500}, 0.5);
+  ASSERT_TRUE(EveryColumnObserved(rows));
+  const LeastSquaresSolution base = Solve(clean, LinearSolver::kIterative);
+  const LeastSquaresSolution direct = Solve(rows, LinearSolver::kDirect);
+  const LeastSquaresSolution amg = Solve(rows, LinearSolver::kIterative);
+  EXPECT_THAT(amg.dependent, IsEmpty());
+  EXPECT_LE(amg.iterations, base.iterations + 8);
+  EXPECT_LT(PredictionDifference(rows, direct.x, amg.x), 1e-8);
 }
 
 TEST(IterativeLeastSquares, JacobiMatchesTheDirectSolveOnAllPairs) {

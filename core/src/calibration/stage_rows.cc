@@ -85,6 +85,18 @@ void StageSolver::BuildRows(const Stage& stage) {
   system_.width = width;
   row_used_.assign(obs_.size(), 0);
   const bool weighted = !obs_.weight.empty();
+  // Room for every row up front: growing by doubling would hold up to three
+  // times the final system at once.
+  int64_t rows_wanted = 0;
+  for (int64_t i = 0; i < obs_.size(); ++i) {
+    rows_wanted += stage.mask.empty() || stage.mask[i];
+  }
+  system_.column.reserve(static_cast<size_t>(rows_wanted) * width);
+  system_.value.reserve(static_cast<size_t>(rows_wanted) * width);
+  system_.rhs.reserve(static_cast<size_t>(rows_wanted));
+  if (weighted) system_.weight.reserve(static_cast<size_t>(rows_wanted));
+  row_of_.clear();
+  row_of_.reserve(static_cast<size_t>(rows_wanted));
   std::vector<int32_t> cols(width);
   std::vector<double> vals(width);
   for (int64_t i = 0; i < obs_.size(); ++i) {

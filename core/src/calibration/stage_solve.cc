@@ -95,7 +95,16 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
         expand.push_back(u);
       }
     }
-    reduced = system_;
+    // Only the columns, the right-hand side and the weights (reweighted by
+    // a robust loss) differ from system_'s: its values move over once
+    // instead of being copied (past this point system_ is read only for its
+    // number of rows).
+    if (reduced.value.empty()) reduced.value = std::move(system_.value);
+    reduced.num_rows = system_.num_rows;
+    reduced.width = system_.width;
+    reduced.column = system_.column;
+    reduced.rhs = system_.rhs;
+    reduced.weight = system_.weight;
     reduced.num_columns = static_cast<int32_t>(expand.size());
     const int width = system_.width;
     for (int64_t r = 0; r < reduced.num_rows; ++r) {

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <tuple>
@@ -20,6 +21,125 @@ uint64_t Mix(uint64_t x, uint64_t salt) {
   x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
   x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
   return x ^ (x >> 31);
+}
+
+// Per standard group of `f`: Σ over its rows of w a_g a_gᵀ, k × k row-major
+// (a_g: the row's coefficients of the group's columns, by function).
+std::vector<double> GroupGrams(const SparseRows& rows,
+                               const ColumnFunctions& f) {
+  const int width = rows.width;
+  const int k = f.num_functions;
+  std::vector<double> gram(static_cast<size_t>(f.num_groups) * k * k, 0.0);
+  std::vector<double> a(k);
+  std::vector<int32_t> done;
+  for (int64_t i = 0; i < rows.num_rows; ++i) {
+    const double w = rows.weight.empty() ? 1.0 : rows.weight[i];
+    done.clear();
+    for (int e = 0; e < width; ++e) {
+      const int32_t c = rows.column[i * width + e];
+      if (c < 0 || !f.standard[f.group[c]]) continue;
+      const int32_t g = f.group[c];
+      if (std::find(done.begin(), done.end(), g) != done.end()) continue;
+      done.push_back(g);
+      std::fill(a.begin(), a.end(), 0.0);
+      for (int q = 0; q < width; ++q) {
+        const int32_t d = rows.column[i * width + q];
+        if (d >= 0 && f.group[d] == g) {
+          a[f.function[d]] += rows.value[i * width + q];
+        }
+      }
+      double* gg = &gram[static_cast<size_t>(g) * k * k];
+      for (int x = 0; x < k; ++x) {
+        for (int y = 0; y < k; ++y) gg[x * k + y] += w * a[x] * a[y];
+      }
+    }
+  }
+  return gram;
+}
+
+// In place: the lower Cholesky factor of a k × k row-major matrix; false
+// when it is not positive definite.
+bool SmallCholesky(int k, double* a) {
+  for (int j = 0; j < k; ++j) {
+    double d = a[j * k + j];
+    for (int p = 0; p < j; ++p) d -= a[j * k + p] * a[j * k + p];
+    if (!(d > 0) || !std::isfinite(d)) return false;
+    d = std::sqrt(d);
+    a[j * k + j] = d;
+    for (int i = j + 1; i < k; ++i) {
+      double s = a[i * k + j];
+      for (int p = 0; p < j; ++p) s -= a[i * k + p] * a[j * k + p];
+      a[i * k + j] = s / d;
+    }
+  }
+  return true;
+}
+
+// Below this ratio of the smallest Cholesky pivot to the largest diagonal
+// entry of its block, a group is whitened on its own (about a hundredfold
+// weaker separation than a typical group's).
+constexpr double kSeparationFloor = 1e-2;
+
+// A group whose own rows barely separate its functions (a device with two
+// nearly equal readings: its bias and gain columns almost parallel) keeps a
+// nearly singular diagonal block under the shared whitening. Neither the
+// smoother (pointwise Gauss–Seidel contracts such a pair by ρ² per sweep,
+// ρ the cosine between the columns) nor the coarse grids (the mode is not
+// smooth) reduce it, and conjugate gradients stall on every such group.
+// Those groups are whitened by their own Gram, M_g = L_g⁻ᵀ, which makes
+// their block the identity; only they lose the per-function constants.
+void WhitenPoorlySeparatedGroups(const std::vector<double>& group_gram,
+                                 ColumnFunctions* f) {
+  const int k = f->num_functions;
+  f->own.assign(f->num_groups, -1);
+  f->own_whitening.clear();
+  constexpr int kMaxFunctions = 16;
+  if (k < 2 || k > kMaxFunctions) return;
+  const double* m = f->whitening.data();
+  double shared[kMaxFunctions * kMaxFunctions];
+  double t[kMaxFunctions * kMaxFunctions];
+  for (int32_t g = 0; g < f->num_groups; ++g) {
+    if (!f->standard[g]) continue;
+    const double* gg = &group_gram[static_cast<size_t>(g) * k * k];
+    // Ĝ = Mᵀ G M: the group's block under the shared whitening.
+    for (int x = 0; x < k; ++x) {
+      for (int y = 0; y < k; ++y) {
+        double v = 0;
+        for (int p = 0; p < k; ++p) v += gg[x * k + p] * m[p * k + y];
+        t[x * k + y] = v;
+      }
+    }
+    double largest = 0;
+    for (int x = 0; x < k; ++x) {
+      for (int y = 0; y < k; ++y) {
+        double v = 0;
+        for (int p = 0; p < k; ++p) v += m[p * k + x] * t[p * k + y];
+        shared[x * k + y] = v;
+      }
+      largest = std::max(largest, shared[x * k + x]);
+    }
+    if (!SmallCholesky(k, shared)) continue;
+    double smallest = std::numeric_limits<double>::infinity();
+    for (int x = 0; x < k; ++x) {
+      smallest = std::min(smallest, shared[x * k + x] * shared[x * k + x]);
+    }
+    if (smallest >= kSeparationFloor * largest) continue;
+    std::copy(gg, gg + k * k, t);
+    if (!SmallCholesky(k, t)) continue;
+    // M_g = L⁻ᵀ: solve L Y = I column by column, then M_g = Yᵀ.
+    const size_t at = f->own_whitening.size();
+    f->own_whitening.resize(at + static_cast<size_t>(k) * k, 0.0);
+    double* mg = &f->own_whitening[at];
+    for (int col = 0; col < k; ++col) {
+      for (int row = 0; row < k; ++row) {
+        double s = row == col ? 1.0 : 0.0;
+        for (int p = 0; p < row; ++p) s -= t[row * k + p] * mg[col * k + p];
+        mg[col * k + row] =
+            s / t[row * k + row];  // Y(row, col) = M_g(col, row)
+      }
+    }
+    f->own[g] = static_cast<int32_t>(at / (static_cast<size_t>(k) * k));
+  }
 }
 
 }  // namespace
@@ -93,29 +213,15 @@ ColumnFunctions FindColumnFunctions(const SparseRows& rows,
   for (int32_t j = 0; j < n; ++j) {
     if (!f.standard[f.group[j]]) f.scale[j] = norm[j] > 0 ? 1 / norm[j] : 1;
   }
-  // Σ w a_g a_gᵀ over rows and standard groups, in function order.
+  // Σ w a_g a_gᵀ over the rows of each standard group, in function order;
+  // their sum is the Gram matrix of the shared whitening.
+  const std::vector<double> group_gram = GroupGrams(rows, f);
   Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(k, k);
-  std::vector<double> a(k);
-  std::vector<int32_t> done;
-  for (int64_t i = 0; i < rows.num_rows; ++i) {
-    const double w = rows.weight.empty() ? 1.0 : rows.weight[i];
-    done.clear();
-    for (int e = 0; e < width; ++e) {
-      const int32_t c = rows.column[i * width + e];
-      if (c < 0 || !f.standard[f.group[c]]) continue;
-      const int32_t g = f.group[c];
-      if (std::find(done.begin(), done.end(), g) != done.end()) continue;
-      done.push_back(g);
-      std::fill(a.begin(), a.end(), 0.0);
-      for (int q = 0; q < width; ++q) {
-        const int32_t d = rows.column[i * width + q];
-        if (d >= 0 && f.group[d] == g) {
-          a[f.function[d]] += rows.value[i * width + q];
-        }
-      }
-      for (int x = 0; x < k; ++x) {
-        for (int y = 0; y < k; ++y) gram(x, y) += w * a[x] * a[y];
-      }
+  for (int32_t g = 0; g < f.num_groups; ++g) {
+    if (!f.standard[g]) continue;
+    const double* gg = &group_gram[static_cast<size_t>(g) * k * k];
+    for (int x = 0; x < k; ++x) {
+      for (int y = 0; y < k; ++y) gram(x, y) += gg[x * k + y];
     }
   }
   // M = L⁻ᵀ; a Gram matrix that is not positive definite (a function never
@@ -134,6 +240,7 @@ ColumnFunctions FindColumnFunctions(const SparseRows& rows,
   for (int x = 0; x < k; ++x) {
     for (int y = 0; y < k; ++y) f.whitening[x * k + y] = m(x, y);
   }
+  WhitenPoorlySeparatedGroups(group_gram, &f);
   return f;
 }
 
@@ -169,9 +276,9 @@ std::vector<double> TransformedCoefficients(const SparseRows& rows,
         const int32_t d = rows.column[base + q];
         if (d >= 0 && f.group[d] == g) a[f.function[d]] += rows.value[base + q];
       }
+      const double* mw = f.Whitening(g);
       double v = 0;
-      for (int x = 0; x < k; ++x)
-        v += f.whitening[x * k + f.function[c]] * a[x];
+      for (int x = 0; x < k; ++x) v += mw[x * k + f.function[c]] * a[x];
       out[base + e] = v * sw;
     }
   }
@@ -195,9 +302,10 @@ std::vector<double> OriginalVariables(const ColumnFunctions& f,
   for (int32_t g = 0; g < f.num_groups; ++g) {
     if (!f.standard[g]) continue;
     const int32_t* cols = &member[static_cast<size_t>(g) * k];
+    const double* mw = f.Whitening(g);
     for (int a = 0; a < k; ++a) {
       double v = 0;
-      for (int b = 0; b < k; ++b) v += f.whitening[a * k + b] * z[cols[b]];
+      for (int b = 0; b < k; ++b) v += mw[a * k + b] * z[cols[b]];
       x[cols[a]] = v;
     }
   }

@@ -13,7 +13,10 @@
 // which removes most of the coupling between the two within a device. A
 // shift of one function across all groups (the typical gauge freedom) stays
 // a combination of per-function constants, the vectors classical AMG
-// interpolates exactly. Other groups are only scaled to unit column norm.
+// interpolates exactly. A group whose own rows barely separate its
+// functions (two nearly equal readings of one device) is whitened by its own
+// Gram instead, so that no nearly singular block stalls the iteration. Other
+// groups are only scaled to unit column norm.
 // Each group then gets a sign so that couplings between groups through their
 // first function are negative where the group graph allows it (a
 // transmitter-receiver network: receivers flip), which turns a "signless"
@@ -39,6 +42,17 @@ struct ColumnFunctions {
   std::vector<uint8_t> standard;  // per group: has num_functions columns
   // M, row-major num_functions²: x = M z for standard groups.
   std::vector<double> whitening;
+  // Per group: −1, or the index in own_whitening of the group's own M_g
+  // (standard groups whose rows barely separate their functions).
+  std::vector<int32_t> own;
+  std::vector<double> own_whitening;
+
+  // The M of a standard group.
+  const double* Whitening(int32_t g) const {
+    return own[g] < 0 ? whitening.data()
+                      : &own_whitening[static_cast<size_t>(own[g]) *
+                                       num_functions * num_functions];
+  }
   // Per column: 1 / column norm (non-standard groups), else 0.
   std::vector<double> scale;
 };
