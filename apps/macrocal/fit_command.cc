@@ -108,9 +108,7 @@ int RunFit(const FitArgs& args) {
   const auto report_start = std::chrono::steady_clock::now();
   std::string content;
   if (format == "json") {
-    content = FitParametersJson(*fit).dump(
-                  2, ' ', false, nlohmann::json::error_handler_t::replace) +
-              "\n";
+    content = FitParametersJsonText(*fit);
   } else if (format == "csv") {
     content = FitParametersCsv(*fit);
   } else {

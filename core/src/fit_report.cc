@@ -319,6 +319,12 @@ nlohmann::json FitParametersJson(const FitOutcome& fit) {
   return j;
 }
 
+std::string FitParametersJsonText(const FitOutcome& fit) {
+  nlohmann::json extra = nlohmann::json::object();
+  if (fit.faults) extra["excluded"] = ExcludedFaultsJson(*fit.faults);
+  return ParametersToJsonText(FitParameterReport(fit), extra);
+}
+
 std::string FitParametersCsv(const FitOutcome& fit) {
   return ParametersToCsv(FitParameterReport(fit));
 }

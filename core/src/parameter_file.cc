@@ -30,9 +30,59 @@ ParameterStatus StatusFromString(const std::string& s, bool* ok) {
   return ParameterStatus::kUnidentified;
 }
 
-}  // namespace
+// One device's object of the "devices" array.
+nlohmann::json DeviceJson(const ParameterReport& report, int32_t d) {
+  using nlohmann::json;
+  const auto& specs = *report.parameters;
+  const auto& roles = report.roles;
+  const CalibrationResult& result = *report.result;
+  const ParameterUncertainty& u = result.uncertainty;
+  const DeviceRegistry& registry = *report.devices;
+  json p = json::object();
+  for (size_t s = 0; s < specs.size(); ++s) {
+    const int slot = static_cast<int>(s);
+    const ParameterStatus st = result.values.status(d, slot);
+    json v = st == ParameterStatus::kUnidentified
+                 ? json(nullptr)
+                 : json(result.values.value(d, slot));
+    p[specs[s].name] = {{"value", std::move(v)},
+                        {"unit", specs[s].unit},
+                        {"status", ToString(st)}};
+    if (u.available) {
+      const double sigma = u.Sigma(d, slot);
+      p[specs[s].name]["sigma"] =
+          std::isnan(sigma) ? json(nullptr) : json(sigma);
+    }
+  }
+  json counts = json::object();
+  for (size_t r = 0; r < roles.size(); ++r) {
+    counts[roles[r]] = report.observations[r][static_cast<size_t>(d)];
+  }
+  json device = {{"id", registry.name(d)},
+                 {"component", report.component[static_cast<size_t>(d)]},
+                 {"observations", std::move(counts)},
+                 {"parameters", std::move(p)}};
+  if (u.available) {
+    // Correlation matrix of the device's parameters (declaration order),
+    // null where a parameter has no σ > 0.
+    json rows = json::array();
+    for (size_t a = 0; a < specs.size(); ++a) {
+      json row = json::array();
+      for (size_t b = 0; b < specs.size(); ++b) {
+        const double r =
+            u.Correlation(d, static_cast<int>(a), static_cast<int>(b));
+        row.push_back(std::isnan(r) ? json(nullptr) : json(r));
+      }
+      rows.push_back(std::move(row));
+    }
+    device["correlation"] = std::move(rows);
+  }
+  return device;
+}
 
-nlohmann::json ParametersToJson(const ParameterReport& report) {
+// Everything but "devices" (which ParametersToJson and ParametersToJsonText
+// add, whole or one device at a time).
+nlohmann::json ParametersHeadJson(const ParameterReport& report) {
   using nlohmann::json;
   const auto& specs = *report.parameters;
   const auto& roles = report.roles;
@@ -102,51 +152,6 @@ nlohmann::json ParametersToJson(const ParameterReport& report) {
   }
   j["parameters"] = std::move(parameters);
   const ParameterUncertainty& u = result.uncertainty;
-  const DeviceRegistry& registry = *report.devices;
-  json devices = json::array();
-  for (int32_t d = 0; d < registry.size(); ++d) {
-    json p = json::object();
-    for (size_t s = 0; s < specs.size(); ++s) {
-      const int slot = static_cast<int>(s);
-      const ParameterStatus st = result.values.status(d, slot);
-      json v = st == ParameterStatus::kUnidentified
-                   ? json(nullptr)
-                   : json(result.values.value(d, slot));
-      p[specs[s].name] = {{"value", std::move(v)},
-                          {"unit", specs[s].unit},
-                          {"status", ToString(st)}};
-      if (u.available) {
-        const double sigma = u.Sigma(d, slot);
-        p[specs[s].name]["sigma"] =
-            std::isnan(sigma) ? json(nullptr) : json(sigma);
-      }
-    }
-    json counts = json::object();
-    for (size_t r = 0; r < roles.size(); ++r) {
-      counts[roles[r]] = report.observations[r][static_cast<size_t>(d)];
-    }
-    json device = {{"id", registry.name(d)},
-                   {"component", report.component[static_cast<size_t>(d)]},
-                   {"observations", std::move(counts)},
-                   {"parameters", std::move(p)}};
-    if (u.available) {
-      // Correlation matrix of the device's parameters (declaration order),
-      // null where a parameter has no σ > 0.
-      json rows = json::array();
-      for (size_t a = 0; a < specs.size(); ++a) {
-        json row = json::array();
-        for (size_t b = 0; b < specs.size(); ++b) {
-          const double r =
-              u.Correlation(d, static_cast<int>(a), static_cast<int>(b));
-          row.push_back(std::isnan(r) ? json(nullptr) : json(r));
-        }
-        rows.push_back(std::move(row));
-      }
-      device["correlation"] = std::move(rows);
-    }
-    devices.push_back(std::move(device));
-  }
-  j["devices"] = std::move(devices);
   const FitStatistics& st = result.statistics;
   j["fit"] = {{"observations", st.observations},
               {"unknowns", st.unknowns},
@@ -184,6 +189,55 @@ nlohmann::json ParametersToJson(const ParameterReport& report) {
     j["fit"][key] = value;
   }
   return j;
+}
+
+}  // namespace
+
+nlohmann::json ParametersToJson(const ParameterReport& report) {
+  using nlohmann::json;
+  json j = ParametersHeadJson(report);
+  const DeviceRegistry& registry = *report.devices;
+  json devices = json::array();
+  for (int32_t d = 0; d < registry.size(); ++d) {
+    devices.push_back(DeviceJson(report, d));
+  }
+  j["devices"] = std::move(devices);
+  return j;
+}
+
+std::string ParametersToJsonText(const ParameterReport& report,
+                                 const nlohmann::json& extra) {
+  using nlohmann::json;
+  constexpr auto kReplace = json::error_handler_t::replace;
+  json head = ParametersHeadJson(report);
+  for (const auto& [key, value] : extra.items()) head[key] = value;
+  // "devices" is the first key of the (sorted) object: the array is written
+  // device by device at its nesting depth (each line of an element indented
+  // by four spaces), then the rest of the object follows.
+  std::string out = "{\n  \"devices\": ";
+  const DeviceRegistry& registry = *report.devices;
+  if (registry.size() == 0) {
+    out += "[]";
+  } else {
+    out += "[\n";
+    for (int32_t d = 0; d < registry.size(); ++d) {
+      const std::string text =
+          DeviceJson(report, d).dump(2, ' ', false, kReplace);
+      out += "    ";
+      for (char c : text) {
+        out += c;
+        if (c == '\n') out += "    ";
+      }
+      out += d + 1 < registry.size() ? ",\n" : "\n";
+    }
+    out += "  ]";
+  }
+  const std::string rest = head.dump(2, ' ', false, kReplace);
+  // rest is "{\n  \"excluded\": …\n}": its members follow the array.
+  out += ",\n";
+  out.append(rest, 2, std::string::npos);
+  out += "\n";
+  return out;
 }
 
 std::string ParametersToCsv(const ParameterReport& report) {

@@ -37,6 +37,9 @@ std::string FitReportText(const FitOutcome& fit);
 std::string FitTimingsText(const FitOutcome& fit, double report_seconds,
                            double write_seconds);
 nlohmann::json FitParametersJson(const FitOutcome& fit);
+// FitParametersJson(fit) as the text of a parameter file
+// (ParametersToJsonText).
+std::string FitParametersJsonText(const FitOutcome& fit);
 std::string FitParametersCsv(const FitOutcome& fit);
 // kInvalidArgument after aggregation (rows are no longer the input's).
 Result<std::string> FitResidualsCsv(const FitOutcome& fit);

@@ -41,6 +41,13 @@ struct ParameterReport {
 };
 
 nlohmann::json ParametersToJson(const ParameterReport& report);
+// The same file as text, byte for byte ParametersToJson(report) with the
+// top-level keys of `extra` added, dumped with an indent of 2 (invalid
+// UTF-8 replaced) and a final newline; it holds one device's object at a
+// time instead of all of them (a million devices' objects take gigabytes).
+std::string ParametersToJsonText(
+    const ParameterReport& report,
+    const nlohmann::json& extra = nlohmann::json::object());
 std::string ParametersToCsv(const ParameterReport& report);
 // The report of a pair model fitted to `observations`.
 ParameterReport PairParameterReport(const Model& model,

@@ -1,7 +1,5 @@
 // The parameter file: JSON round trip, validation against the model,
 // re-indexing to other observations, and errors that name the file.
-#include "macrocal/parameter_file.h"
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -16,6 +14,7 @@
 #include <vector>
 
 #include "macrocal/calibration.h"
+#include "macrocal/parameter_file.h"
 #include "ranging/tof_model.h"
 #include "ranging/tof_simulator.h"
 
@@ -206,6 +205,40 @@ TEST_F(ParameterFileTest, RoundTripOfARealFit) {
   EXPECT_THAT(missing, IsEmpty());
   EXPECT_EQ(mapped.raw(), fit->values.raw());
   EXPECT_EQ(model_.Calibrate(obs, mapped), model_.Calibrate(obs, fit->values));
+}
+
+TEST_F(ParameterFileTest, TextIsTheDumpOfTheJsonByteForByte) {
+  // ParametersToJsonText writes the devices one at a time; the bytes must be
+  // those of the whole document dumped at once, with extra top-level keys,
+  // σ and correlations, an id that is not UTF-8, and no devices at all.
+  constexpr auto kReplace = nlohmann::json::error_handler_t::replace;
+  auto dump = [&](const nlohmann::json& j) {
+    return j.dump(2, ' ', false, kReplace) + "\n";
+  };
+  ParameterReport report = PairParameterReport(model_, obs_, result_);
+  EXPECT_EQ(ParametersToJsonText(report), dump(ParametersToJson(report)));
+  const nlohmann::json extra = {{"excluded", {{"devices", {"beta"}}}},
+                                {"zzz", 1}};
+  nlohmann::json with_extra = ParametersToJson(report);
+  for (const auto& [key, value] : extra.items()) with_extra[key] = value;
+  EXPECT_EQ(ParametersToJsonText(report, extra), dump(with_extra));
+
+  ParameterUncertainty& u = result_.uncertainty;
+  u.available = true;
+  u.num_slots = 4;
+  obs_.devices.Intern("bad\xff\xfeid");
+  u.sigma.assign(obs_.devices.size() * 4, 0.5);
+  u.sigma[1] = NAN;
+  u.covariance.assign(obs_.devices.size() * 16, 0.125);
+  result_.values = DefaultValues(model_, obs_.devices.size());
+  report = PairParameterReport(model_, obs_, result_);
+  EXPECT_EQ(ParametersToJsonText(report), dump(ParametersToJson(report)));
+
+  PairObservations none;
+  CalibrationResult empty;
+  empty.values = DefaultValues(model_, 0);
+  report = PairParameterReport(model_, none, empty);
+  EXPECT_EQ(ParametersToJsonText(report), dump(ParametersToJson(report)));
 }
 
 TEST_F(ParameterFileTest, CheckRejectsWrongParameterNames) {
