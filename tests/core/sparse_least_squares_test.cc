@@ -447,6 +447,24 @@ TEST(SparseLeastSquares, LargeGridProblemUsesSupernodalAndIsExact) {
   EXPECT_LT(s->weighted_rss, 1e-18 * b2);
 }
 
+TEST(SparseLeastSquares, AFactorThatDoesNotFitIsRefusedNotAllocated) {
+  // A factor larger than the memory allowed is an error that says how
+  // large and names the iterative solver, before the factorisation
+  // allocates it (by default the limit is the memory available).
+  std::vector<double> x_true;
+  const SparseRows rows = GridProblem(60, &x_true, 5);
+  LeastSquaresOptions options;
+  options.solver = LinearSolver::kDirect;
+  options.max_factor_bytes = 1e4;
+  Result<LeastSquaresSolution> s = SolveSparseLeastSquares(rows, options);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.status().code(), StatusCode::kNumerical);
+  EXPECT_THAT(s.status().message(), HasSubstr("GiB"));
+  EXPECT_THAT(s.status().message(), HasSubstr("--solver iterative"));
+  options.max_factor_bytes = 0;  // the memory available: plenty here
+  EXPECT_TRUE(SolveSparseLeastSquares(rows, options).ok());
+}
+
 TEST(SparseLeastSquares, LargeGridResidualIsOrthogonalToTheColumns) {
   std::vector<double> x_true;
   SparseRows rows = GridProblem(173, &x_true, 22);

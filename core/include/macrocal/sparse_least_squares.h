@@ -97,6 +97,11 @@ struct LeastSquaresOptions {
   // patterns, such as a device's bias and gain, are one vertex); below it,
   // CHOLMOD's AMD, which is cheaper and as good on small problems.
   int64_t nested_dissection_min_columns = 20000;
+  // The direct solver refuses (kNumerical, naming the iterative solver) a
+  // factor whose values would need more bytes than this, instead of being
+  // killed by the system while it allocates them; 0: the memory the system
+  // reports available (MemAvailable) when the solve starts.
+  double max_factor_bytes = 0;
   // kAuto: the direct solver below iterative_min_columns unknowns, or when
   // a covariance is requested without a size limit; the iterative one
   // above. A covariance request with the iterative solver is skipped (and

@@ -82,6 +82,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   LeastSquaresOptions solve_options;
   Result<LeastSquaresSolution> solved = LeastSquaresSolution();
   std::vector<double> robust;
+  std::string corner_found_by;  // set when the rank check forces direct
   int irls_iterations = 0;
   bool irls_converged = false;
   double robust_scale = 0;
@@ -125,6 +126,12 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
     const bool robust_loss = options_.loss != Loss::kSquared;
     if (want_uncertainty && !robust_loss) solve_options.covariance = &request;
     solved = SolveSparseLeastSquares(reduced, solve_options);
+    if (!solved.ok() && !corner_found_by.empty()) {
+      return Status(solved.status().code(),
+                    corner_found_by +
+                        "; isolating it takes the direct solver, and " +
+                        solved.status().message());
+    }
     if (!solved.ok()) return solved.status();
     // Robust loss: iteratively reweighted least squares on the same system.
     robust.assign(reduced.num_rows, 1.0);
@@ -211,6 +218,16 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       // and describing it takes the direct solver's pivots (weak_parts.cc),
       // so the stage is solved again with it.
       force_direct_ = true;
+      corner_found_by =
+          "the iterative solver's rank check found " +
+          std::to_string(solved->dependent.size()) +
+          " unknown(s) whose values depend on its starting point (a weak "
+          "corner: ";
+      for (size_t i = 0; i < solved->dependent.size() && i < 5; ++i) {
+        corner_found_by +=
+            (i ? ", " : "") + UnknownName(expand[solved->dependent[i]]);
+      }
+      corner_found_by += solved->dependent.size() > 5 ? ", …)" : ")";
       notes_.push_back(
           "the iterative solver's rank check found " +
           std::to_string(solved->dependent.size()) +

@@ -1,6 +1,10 @@
 #include "solver/cholmod_support.h"
 
+#include <unistd.h>
+
+#include <fstream>
 #include <mutex>
+#include <sstream>
 
 #include "huge_pages.h"
 
@@ -25,6 +29,22 @@ const char* OrderingName(int ordering) {
     default:
       return "unknown";
   }
+}
+
+double AvailableMemoryBytes() {
+  std::ifstream meminfo("/proc/meminfo");
+  std::string line;
+  while (std::getline(meminfo, line)) {
+    if (line.rfind("MemAvailable:", 0) != 0) continue;
+    std::istringstream fields(line.substr(13));
+    double kib = 0;
+    if (fields >> kib && kib > 0) return kib * 1024;
+  }
+  const long pages = sysconf(_SC_PHYS_PAGES);
+  const long page = sysconf(_SC_PAGESIZE);
+  return pages > 0 && page > 0
+             ? static_cast<double>(pages) * static_cast<double>(page)
+             : 0;
 }
 
 namespace {

@@ -40,6 +40,10 @@ class CholmodSession {
 // CHOLMOD's name of an ordering method (CHOLMOD_AMD: "AMD").
 const char* OrderingName(int ordering);
 
+// Bytes of memory the system can give this process now without swapping
+// (Linux: MemAvailable of /proc/meminfo; elsewhere the physical memory).
+double AvailableMemoryBytes();
+
 // Wraps SuiteSparse's allocation functions (process-wide) once, before the
 // first solve, so that large blocks get transparent huge pages.
 void UseHugePagesForLargeBlocks();

@@ -362,6 +362,25 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   auto free_factor = [cc](cholmod_factor* f) { cholmod_l_free_factor(&f, cc); };
   std::unique_ptr<cholmod_factor, decltype(free_factor)> factor_owner(
       factor, free_factor);
+  // The numeric factor's values (a supernodal factor stores its supernodes
+  // as dense blocks, xsize ≥ lnz) must fit in memory: past it the system
+  // kills the process rather than refusing an allocation.
+  const double factor_bytes =
+      std::max(cc->lnz, static_cast<double>(factor->xsize)) * sizeof(double);
+  const double limit = options.max_factor_bytes > 0
+                           ? options.max_factor_bytes
+                           : solver_internal::AvailableMemoryBytes();
+  if (limit > 0 && factor_bytes > limit) {
+    const auto gib = [](double bytes) {
+      return FormatSignificant(bytes / (1024.0 * 1024 * 1024), 3) + " GiB";
+    };
+    return Status(StatusCode::kNumerical,
+                  "the direct solver's Cholesky factor would need " +
+                      gib(factor_bytes) + " (" + FormatSignificant(cc->lnz, 3) +
+                      " entries) and " + gib(limit) +
+                      " of memory is available: use the iterative solver "
+                      "(--solver iterative), whose memory grows linearly");
+  }
   t0 = Clock::now();
   cholmod_l_factorize(mt, factor, cc);
   solution.factor_seconds = seconds_since(t0);
