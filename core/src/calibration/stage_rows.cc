@@ -155,4 +155,42 @@ void StageSolver::BuildRows(const Stage& stage) {
   system_.num_rows = static_cast<int64_t>(row_of_.size());
 }
 
+void StageSolver::ReduceRows(std::vector<int32_t>* compact,
+                             std::vector<int32_t>* expand,
+                             SparseRows* reduced) {
+  const int32_t n = mapping_.num_unknowns();
+  compact->assign(n, -1);
+  expand->clear();
+  for (int32_t u = 0; u < n; ++u) {
+    if (removal_[u] == Removal::kNone) {
+      (*compact)[u] = static_cast<int32_t>(expand->size());
+      expand->push_back(u);
+    }
+  }
+  // Only the columns, the right-hand side and the weights (reweighted by a
+  // robust loss) differ from system_'s: its values move over once instead
+  // of being copied (past the first call system_ is read only for its
+  // number of rows).
+  if (reduced->value.empty()) reduced->value = std::move(system_.value);
+  reduced->num_rows = system_.num_rows;
+  reduced->width = system_.width;
+  reduced->column = system_.column;
+  reduced->rhs = system_.rhs;
+  reduced->weight = system_.weight;
+  reduced->num_columns = static_cast<int32_t>(expand->size());
+  const int width = system_.width;
+  for (int64_t r = 0; r < reduced->num_rows; ++r) {
+    for (int k = 0; k < width; ++k) {
+      int32_t& u = reduced->column[r * width + k];
+      if (u < 0) continue;
+      if ((*compact)[u] < 0) {
+        reduced->rhs[r] -= reduced->value[r * width + k] * CurrentValue(u);
+        u = -1;
+      } else {
+        u = (*compact)[u];
+      }
+    }
+  }
+}
+
 }  // namespace macrocal::calibration_internal

@@ -87,39 +87,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
   bool irls_converged = false;
   double robust_scale = 0;
   for (int attempt = 0;; ++attempt) {
-    // Compact the system to the unknowns that are solved for.
-    compact.assign(n, -1);
-    expand.clear();
-    for (int32_t u = 0; u < n; ++u) {
-      if (removal_[u] == Removal::kNone) {
-        compact[u] = static_cast<int32_t>(expand.size());
-        expand.push_back(u);
-      }
-    }
-    // Only the columns, the right-hand side and the weights (reweighted by
-    // a robust loss) differ from system_'s: its values move over once
-    // instead of being copied (past this point system_ is read only for its
-    // number of rows).
-    if (reduced.value.empty()) reduced.value = std::move(system_.value);
-    reduced.num_rows = system_.num_rows;
-    reduced.width = system_.width;
-    reduced.column = system_.column;
-    reduced.rhs = system_.rhs;
-    reduced.weight = system_.weight;
-    reduced.num_columns = static_cast<int32_t>(expand.size());
-    const int width = system_.width;
-    for (int64_t r = 0; r < reduced.num_rows; ++r) {
-      for (int k = 0; k < width; ++k) {
-        int32_t& u = reduced.column[r * width + k];
-        if (u < 0) continue;
-        if (compact[u] < 0) {
-          reduced.rhs[r] -= reduced.value[r * width + k] * CurrentValue(u);
-          u = -1;
-        } else {
-          u = compact[u];
-        }
-      }
-    }
+    ReduceRows(&compact, &expand, &reduced);
     request = want_uncertainty ? UncertaintyRequest(compact, &device_block)
                                : CovarianceRequest();
     solve_options = SolveOptions();
@@ -140,6 +108,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
     robust_scale = 0;
     if (options_.loss != Loss::kSquared && solved->dependent.empty()) {
       const std::vector<double> prior = reduced.weight;
+      const int width = reduced.width;
       std::vector<double> residual(reduced.num_rows);
       auto residuals = [&](const std::vector<double>& x) {
         for (int64_t r = 0; r < reduced.num_rows; ++r) {

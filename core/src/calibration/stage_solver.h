@@ -149,6 +149,12 @@ class StageSolver {
  private:
   void BuildMapping(const Stage& stage);
   void BuildRows(const Stage& stage);
+  // The system over the unknowns still solved for (removal_ kNone): compact
+  // maps unknowns to its columns (−1: removed, their current values moved
+  // to the right-hand side), expand the columns back. The first call takes
+  // system_'s values.
+  void ReduceRows(std::vector<int32_t>* compact, std::vector<int32_t>* expand,
+                  SparseRows* reduced);
   void AnalyseLocalIdentifiability();
   // A device that never plays a role (a transmitter nobody hears) cannot
   // have that role's parameters determined: one note per role.
