@@ -14,10 +14,12 @@ function(macrocal_add_test_exe name labels)
   add_executable(${name} ${ARGN})
   target_compile_options(${name} PRIVATE ${MACROCAL_WARNINGS})
   if(MACROCAL_SANITIZE)
-    # The sanitizers check the code under test (the libraries and the CLI,
-    # instrumented); the tests themselves build without instrumentation,
-    # which halves their compile time, and link the sanitizer runtimes.
-    target_compile_options(${name} PRIVATE -fno-sanitize=all)
+    # UBSan checks the code under test (the libraries and the CLI); the
+    # tests themselves build without it, a third less compile time. ASan
+    # stays on everywhere: it defines __SANITIZE_ADDRESS__, which changes
+    # inline code (Eigen's aligned allocation), so mixing would break the
+    # one-definition rule.
+    target_compile_options(${name} PRIVATE -fno-sanitize=undefined)
   endif()
   # Shared test helpers: #include "testing/...".
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
