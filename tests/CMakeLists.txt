@@ -14,8 +14,10 @@ function(macrocal_add_test_exe name labels)
   add_executable(${name} ${ARGN})
   target_compile_options(${name} PRIVATE ${MACROCAL_WARNINGS})
   if(MACROCAL_SANITIZE)
-    # UBSan checks the code under test (the libraries and the CLI); the
-    # tests themselves build without it, a third less compile time. ASan
+    # UBSan checks the code under test (the libraries and the CLI; inline
+    # code from their headers that a test instantiates may keep the test's
+    # uninstrumented copy); the tests themselves build without it, a third
+    # less compile time. ASan
     # stays on everywhere: it defines __SANITIZE_ADDRESS__, which changes
     # inline code (Eigen's aligned allocation), so mixing would break the
     # one-definition rule.

@@ -198,6 +198,14 @@ std::string ParametersToJsonText(const ParameterReport& report,
   constexpr auto kReplace = json::error_handler_t::replace;
   json head = ParametersHeadJson(report);
   for (const auto& [key, value] : extra.items()) head[key] = value;
+  // An extra key that sorts before "devices" (or replaces it) would break
+  // the splice below: such a document is dumped whole.
+  if (!extra.is_object() ||
+      (!head.empty() && head.begin().key() <= "devices")) {
+    json whole = ParametersToJson(report);
+    for (const auto& [key, value] : extra.items()) whole[key] = value;
+    return whole.dump(2, ' ', false, kReplace) + "\n";
+  }
   // "devices" is the first key of the (sorted) object: the array is written
   // device by device at its nesting depth (each line of an element indented
   // by four spaces), then the rest of the object follows.

@@ -100,7 +100,8 @@ struct LeastSquaresOptions {
   // The direct solver refuses (kNumerical, naming the iterative solver) a
   // factor whose values would need more bytes than this, instead of being
   // killed by the system while it allocates them; 0: the memory the system
-  // reports available (MemAvailable) when the solve starts.
+  // reports available when the solve starts (MemAvailable, or a cgroup's
+  // limit). Only the factor's values are counted, not its workspace.
   double max_factor_bytes = 0;
   // kAuto: the direct solver below iterative_min_columns unknowns, or when
   // a covariance is requested without a size limit; the iterative one

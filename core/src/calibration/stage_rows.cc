@@ -91,10 +91,21 @@ void StageSolver::BuildRows(const Stage& stage) {
   for (int64_t i = 0; i < obs_.size(); ++i) {
     rows_wanted += stage.mask.empty() || stage.mask[i];
   }
+  if (user_.any_prior) {
+    for (int32_t d = 0; d < num_devices_; ++d) {
+      for (int s = 0; s < num_slots_; ++s) {
+        const size_t key = static_cast<size_t>(d) * num_slots_ + s;
+        rows_wanted +=
+            mapping_.unknown(d, s) >= 0 && !std::isnan(user_.prior_mean[key]);
+      }
+    }
+  }
   system_.column.reserve(static_cast<size_t>(rows_wanted) * width);
   system_.value.reserve(static_cast<size_t>(rows_wanted) * width);
   system_.rhs.reserve(static_cast<size_t>(rows_wanted));
-  if (weighted) system_.weight.reserve(static_cast<size_t>(rows_wanted));
+  if (weighted || user_.any_prior) {
+    system_.weight.reserve(static_cast<size_t>(rows_wanted));
+  }
   row_of_.clear();
   row_of_.reserve(static_cast<size_t>(rows_wanted));
   std::vector<int32_t> cols(width);
@@ -134,7 +145,7 @@ void StageSolver::BuildRows(const Stage& stage) {
   has_prior_.assign(mapping_.num_unknowns(), 0);
   if (user_.any_prior) {
     if (system_.weight.empty()) {
-      system_.weight.assign(static_cast<size_t>(observation_rows_), 1.0);
+      system_.weight.resize(static_cast<size_t>(observation_rows_), 1.0);
     }
     for (int32_t d = 0; d < num_devices_; ++d) {
       for (int s = 0; s < num_slots_; ++s) {
@@ -169,8 +180,9 @@ void StageSolver::ReduceRows(std::vector<int32_t>* compact,
   }
   // Only the columns, the right-hand side and the weights (reweighted by a
   // robust loss) differ from system_'s: its values move over once instead
-  // of being copied (past the first call system_ is read only for its
-  // number of rows).
+  // of being copied. From then on system_.value is empty; later calls and
+  // the statistics read only its columns, right-hand side, weights and
+  // sizes.
   if (reduced->value.empty()) reduced->value = std::move(system_.value);
   reduced->num_rows = system_.num_rows;
   reduced->width = system_.width;

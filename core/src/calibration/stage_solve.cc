@@ -95,10 +95,18 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
     if (want_uncertainty && !robust_loss) solve_options.covariance = &request;
     solved = SolveSparseLeastSquares(reduced, solve_options);
     if (!solved.ok() && !corner_found_by.empty()) {
+      // The iterative solver found the corner: its advice does not apply.
+      std::string why = solved.status().message();
+      const size_t advice = why.find(": use the iterative solver");
+      if (advice != std::string::npos) {
+        why.resize(advice);
+        why +=
+            ": hold those parameters or give them priors, or fit where "
+            "more memory is available";
+      }
       return Status(solved.status().code(),
                     corner_found_by +
-                        "; isolating it takes the direct solver, and " +
-                        solved.status().message());
+                        "; isolating it takes the direct solver, and " + why);
     }
     if (!solved.ok()) return solved.status();
     // Robust loss: iteratively reweighted least squares on the same system.

@@ -230,7 +230,9 @@ class StageSolver {
   const int32_t num_devices_;
 
   ParameterMapping mapping_;
-  SparseRows system_;             // over all unknowns of the mapping
+  // Over all unknowns of the mapping; its values move into the reduced
+  // system at the first ReduceRows.
+  SparseRows system_;
   std::vector<int64_t> row_of_;   // system row -> observation row (−1: prior)
   int64_t observation_rows_ = 0;  // system rows from observations (first)
   std::vector<uint8_t> has_prior_;  // per unknown

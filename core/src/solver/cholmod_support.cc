@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -31,20 +32,42 @@ const char* OrderingName(int ordering) {
   }
 }
 
+namespace {
+
+// The first number in a file, or 0 (a missing file, "max").
+double NumberInFile(const char* path) {
+  std::ifstream in(path);
+  double v = 0;
+  return in >> v && v > 0 ? v : 0;
+}
+
+}  // namespace
+
 double AvailableMemoryBytes() {
+  double available = 0;
   std::ifstream meminfo("/proc/meminfo");
   std::string line;
   while (std::getline(meminfo, line)) {
     if (line.rfind("MemAvailable:", 0) != 0) continue;
     std::istringstream fields(line.substr(13));
     double kib = 0;
-    if (fields >> kib && kib > 0) return kib * 1024;
+    if (fields >> kib && kib > 0) available = kib * 1024;
   }
-  const long pages = sysconf(_SC_PHYS_PAGES);
-  const long page = sysconf(_SC_PAGESIZE);
-  return pages > 0 && page > 0
-             ? static_cast<double>(pages) * static_cast<double>(page)
-             : 0;
+  if (available == 0) {
+    const long pages = sysconf(_SC_PHYS_PAGES);
+    const long page = sysconf(_SC_PAGESIZE);
+    if (pages > 0 && page > 0) {
+      available = static_cast<double>(pages) * static_cast<double>(page);
+    }
+  }
+  // In a container the cgroup's limit (v2) binds first.
+  const double limit = NumberInFile("/sys/fs/cgroup/memory.max");
+  if (limit > 0) {
+    const double used = NumberInFile("/sys/fs/cgroup/memory.current");
+    const double left = limit > used ? limit - used : 0;
+    available = available > 0 ? std::min(available, left) : left;
+  }
+  return available;
 }
 
 namespace {

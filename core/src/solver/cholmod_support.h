@@ -41,7 +41,8 @@ class CholmodSession {
 const char* OrderingName(int ordering);
 
 // Bytes of memory the system can give this process now without swapping
-// (Linux: MemAvailable of /proc/meminfo; elsewhere the physical memory).
+// (Linux: MemAvailable of /proc/meminfo, or less if a cgroup v2 limit binds
+// first; elsewhere the physical memory).
 double AvailableMemoryBytes();
 
 // Wraps SuiteSparse's allocation functions (process-wide) once, before the

@@ -79,6 +79,7 @@ bool SmallCholesky(int k, double* a) {
 // entry of its block, a group is whitened on its own (about a hundredfold
 // weaker separation than a typical group's).
 constexpr double kSeparationFloor = 1e-2;
+constexpr double kSingularFloor = 1e-12;
 
 // A group whose own rows barely separate its functions (a device with two
 // nearly equal readings: its bias and gain columns almost parallel) keeps a
@@ -123,7 +124,13 @@ void WhitenPoorlySeparatedGroups(const std::vector<double>& group_gram,
     for (int x = 0; x < k; ++x) {
       smallest = std::min(smallest, shared[x * k + x] * shared[x * k + x]);
     }
-    if (smallest >= kSeparationFloor * largest) continue;
+    // Far below the floor the block is singular up to rounding (identical
+    // readings): its own whitening would blow the null direction up by
+    // 1/√ε; it stays with the shared one and the rank check names it.
+    if (smallest >= kSeparationFloor * largest ||
+        smallest < kSingularFloor * largest) {
+      continue;
+    }
     std::copy(gg, gg + k * k, t);
     if (!SmallCholesky(k, t)) continue;
     // M_g = L⁻ᵀ: solve L Y = I column by column, then M_g = Yᵀ.

@@ -292,9 +292,12 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
     return Status(StatusCode::kNumerical,
                   "the direct solver's Cholesky factor would need " +
                       gib(factor_bytes) + " (" + FormatSignificant(cc->lnz, 3) +
-                      " entries) and " + gib(limit) +
-                      " of memory is available: use the iterative solver "
-                      "(--solver iterative), whose memory grows linearly");
+                      " entries) and " +
+                      (options.max_factor_bytes > 0
+                           ? "the limit (max_factor_bytes) is " + gib(limit)
+                           : gib(limit) + " of memory is available") +
+                      ": use the iterative solver (--solver iterative), "
+                      "whose memory grows linearly");
   }
   t0 = Clock::now();
   cholmod_l_factorize(mt, factor, cc);

@@ -222,6 +222,13 @@ TEST_F(ParameterFileTest, TextIsTheDumpOfTheJsonByteForByte) {
   nlohmann::json with_extra = ParametersToJson(report);
   for (const auto& [key, value] : extra.items()) with_extra[key] = value;
   EXPECT_EQ(ParametersToJsonText(report, extra), dump(with_extra));
+  // Keys that sort before "devices", or replace it: still the same bytes.
+  for (const char* key : {"aaa", "devices", "Zed"}) {
+    const nlohmann::json early = {{key, {1, 2}}};
+    nlohmann::json with_early = ParametersToJson(report);
+    with_early[key] = early[key];
+    EXPECT_EQ(ParametersToJsonText(report, early), dump(with_early)) << key;
+  }
 
   ParameterUncertainty& u = result_.uncertainty;
   u.available = true;
