@@ -95,18 +95,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
     if (want_uncertainty && !robust_loss) solve_options.covariance = &request;
     solved = SolveSparseLeastSquares(reduced, solve_options);
     if (!solved.ok() && !corner_found_by.empty()) {
-      // The iterative solver found the corner: its advice does not apply.
-      std::string why = solved.status().message();
-      const size_t advice = why.find(": use the iterative solver");
-      if (advice != std::string::npos) {
-        why.resize(advice);
-        why +=
-            ": hold those parameters or give them priors, or fit where "
-            "more memory is available";
-      }
-      return Status(solved.status().code(),
-                    corner_found_by +
-                        "; isolating it takes the direct solver, and " + why);
+      return CornerNeedsDirect(corner_found_by, solved.status());
     }
     if (!solved.ok()) return solved.status();
     // Robust loss: iteratively reweighted least squares on the same system.
@@ -195,22 +184,10 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
       // and describing it takes the direct solver's pivots (weak_parts.cc),
       // so the stage is solved again with it.
       force_direct_ = true;
-      corner_found_by =
-          "the iterative solver's rank check found " +
-          std::to_string(solved->dependent.size()) +
-          " unknown(s) whose values depend on its starting point (a weak "
-          "corner: ";
-      for (size_t i = 0; i < solved->dependent.size() && i < 5; ++i) {
-        corner_found_by +=
-            (i ? ", " : "") + UnknownName(expand[solved->dependent[i]]);
-      }
-      corner_found_by += solved->dependent.size() > 5 ? ", …)" : ")";
-      notes_.push_back(
-          "the iterative solver's rank check found " +
-          std::to_string(solved->dependent.size()) +
-          " unknown(s) whose values depend on its starting point (a weak "
-          "corner); the stage was solved again with the direct solver to "
-          "isolate them");
+      corner_found_by = RankCheckFinding(solved->dependent, expand);
+      notes_.push_back(corner_found_by +
+                       "; the stage was solved again with the direct solver "
+                       "to isolate them");
       --attempt;
       continue;
     }

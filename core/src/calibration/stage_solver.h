@@ -175,6 +175,14 @@ class StageSolver {
   // (they have no value to sum).
   void DropInvisibleFromConditions();
   // The kUnidentifiable status of the old (strict) behaviour.
+  // What the iterative rank check found: the count and the first names of
+  // `dependent` (compact indices, `expand` maps them to unknowns).
+  std::string RankCheckFinding(const std::vector<int32_t>& dependent,
+                               const std::vector<int32_t>& expand) const;
+  // The error when the direct re-solve that isolates that corner fails;
+  // advice to use the iterative solver is replaced by what applies.
+  static Status CornerNeedsDirect(const std::string& finding,
+                                  const Status& failed);
   Status UnidentifiableError(const SparseRows& reduced,
                              const std::vector<int32_t>& dependent,
                              const std::vector<int32_t>& expand) const;

@@ -55,6 +55,35 @@ std::string List(const std::vector<std::string>& names, size_t shown) {
 
 }  // namespace
 
+std::string StageSolver::RankCheckFinding(
+    const std::vector<int32_t>& dependent,
+    const std::vector<int32_t>& expand) const {
+  std::vector<std::string> names;
+  for (size_t i = 0; i < dependent.size() && i < kNamesInNote; ++i) {
+    names.push_back(UnknownName(expand[dependent[i]]));
+  }
+  return "the iterative solver's rank check found " +
+         std::to_string(dependent.size()) +
+         " unknown(s) whose values depend on its starting point (a weak "
+         "corner: " +
+         List(names, kNamesInNote) +
+         (dependent.size() > kNamesInNote ? ", …)" : ")");
+}
+
+Status StageSolver::CornerNeedsDirect(const std::string& finding,
+                                      const Status& failed) {
+  std::string why = failed.message();
+  const size_t advice = why.find(": use the iterative solver");
+  if (advice != std::string::npos) {
+    why.resize(advice);
+    why +=
+        ": hold those parameters or give them priors, or fit where more "
+        "memory is available";
+  }
+  return Status(failed.code(),
+                finding + "; isolating it takes the direct solver, and " + why);
+}
+
 Status StageSolver::FindWeakParts(const SparseRows& reduced,
                                   std::vector<int32_t> dependent,
                                   const std::vector<int32_t>& expand,
