@@ -43,6 +43,9 @@ find_package(Boost 1.74 REQUIRED COMPONENTS graph)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# BLAS and LAPACK (OpenBLAS as libblas.so.3/liblapack.so.3): the dense
+# kernels of the supernodal selected inversion; CHOLMOD uses the same.
+find_package(LAPACK REQUIRED)
 
 # SuiteSparse 5.x on Debian ships no CMake config: find CHOLMOD directly.
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)

@@ -5,7 +5,7 @@ packages=(cmake ninja-build g++ pkg-config
   libeigen3-dev libsuitesparse-dev libmetis-dev
   # OpenBLAS becomes CHOLMOD's libblas.so.3: its factorisation runs ~2x
   # faster than with ATLAS; serial beats the pthreads build on 2 cores.
-  libopenblas0-serial
+  libopenblas0-serial liblapack-dev
   libboost-graph-dev libboost-math-dev
   libgtest-dev libgmock-dev libbenchmark-dev libceres-dev
   libcli11-dev nlohmann-json3-dev

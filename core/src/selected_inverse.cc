@@ -7,16 +7,33 @@
 
 namespace macrocal {
 
-using Index = SuiteSparse_long;
+using Index = SelectedInverse::Index;
 
-bool SelectedInverse(const cholmod_factor& factor, std::vector<double>* z) {
+bool SelectedInverse::Compute(cholmod_factor* factor) {
+  factor_ = factor;
+  z_ = nullptr;
+  std::vector<double>().swap(simplicial_z_);
+  super_of_.clear();
+  const bool ok = factor->is_super ? ComputeSupernodal() : ComputeSimplicial();
+  if (ok) {
+    z_ = factor->is_super ? static_cast<const double*>(factor->x)
+                          : simplicial_z_.data();
+  } else {
+    std::vector<double>().swap(simplicial_z_);
+  }
+  return ok;
+}
+
+bool SelectedInverse::ComputeSimplicial() {
+  const cholmod_factor& factor = *factor_;
+  if (!factor.is_ll) return false;
   const Index n = static_cast<Index>(factor.n);
   const Index* p = static_cast<const Index*>(factor.p);
   const Index* nz = static_cast<const Index*>(factor.nz);
   const Index* ri = static_cast<const Index*>(factor.i);
   const double* lx = static_cast<const double*>(factor.x);
-  z->assign(static_cast<size_t>(p[n]), 0.0);
-  double* zx = z->data();
+  simplicial_z_.assign(static_cast<size_t>(p[n]), 0.0);
+  double* zx = simplicial_z_.data();
   std::vector<Index> position(static_cast<size_t>(n), -1);
   std::vector<double> acc(static_cast<size_t>(n), 0.0);
   for (Index j = n - 1; j >= 0; --j) {
@@ -58,16 +75,38 @@ bool SelectedInverse(const cholmod_factor& factor, std::vector<double>* z) {
   return true;
 }
 
-double SelectedEntry(const cholmod_factor& factor, const std::vector<double>& z,
-                     Index a, Index b) {
+double SelectedInverse::Entry(Index a, Index b) const {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const cholmod_factor& factor = *factor_;
   const Index column = std::min(a, b), row = std::max(a, b);
-  const Index* p = static_cast<const Index*>(factor.p);
-  const Index* nz = static_cast<const Index*>(factor.nz);
-  const Index* ri = static_cast<const Index*>(factor.i);
-  for (Index e = p[column]; e < p[column] + nz[column]; ++e) {
-    if (ri[e] == row) return z[static_cast<size_t>(e)];
+  if (z_ == nullptr || column < 0 || row >= static_cast<Index>(factor.n)) {
+    return kNaN;
   }
-  return std::numeric_limits<double>::quiet_NaN();
+  if (!factor.is_super) {
+    const Index* p = static_cast<const Index*>(factor.p);
+    const Index* nz = static_cast<const Index*>(factor.nz);
+    const Index* ri = static_cast<const Index*>(factor.i);
+    for (Index e = p[column]; e < p[column] + nz[column]; ++e) {
+      if (ri[e] == row) return z_[static_cast<size_t>(e)];
+    }
+    return kNaN;
+  }
+  const Index* super = static_cast<const Index*>(factor.super);
+  const Index* pi = static_cast<const Index*>(factor.pi);
+  const Index* px = static_cast<const Index*>(factor.px);
+  const Index* rows = static_cast<const Index*>(factor.s);
+  const Index s = super_of_[column];
+  const Index ncols = super[s + 1] - super[s];
+  const Index nrows = pi[s + 1] - pi[s];
+  const Index at = px[s] + (column - super[s]) * nrows;
+  // The first ncols rows of a supernode are its own columns, in order.
+  if (row < super[s + 1]) return z_[static_cast<size_t>(at + row - super[s])];
+  const Index* first = rows + pi[s] + ncols;
+  const Index* last = rows + pi[s + 1];
+  const Index* hit = rows_sorted_ ? std::lower_bound(first, last, row)
+                                  : std::find(first, last, row);
+  if (hit == last || *hit != row) return kNaN;
+  return z_[static_cast<size_t>(at + (hit - (rows + pi[s])))];
 }
 
 }  // namespace macrocal

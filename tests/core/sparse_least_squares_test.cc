@@ -594,6 +594,49 @@ TEST(SparseLeastSquaresCovariance, MatchesDenseInverseOnASupernodalFactor) {
   ExpectCovarianceMatchesDense(rows, 1e-9, "supernodal");
 }
 
+TEST(SparseLeastSquaresCovariance, LargeSupernodalFactorMatchesSolves) {
+  // 30 000 unknowns on a grid: many supernodes, each with rows below it,
+  // inverted block by block. Checked against columns of C computed by
+  // solves with the factor (C·e_j), which do not go through the selected
+  // inversion.
+  std::vector<double> x_true;
+  const SparseRows rows = GridProblem(173, &x_true, 23);
+  const int32_t n = rows.num_columns;
+  CovarianceRequest request;
+  std::vector<int32_t> probe;
+  std::mt19937_64 rng(8);
+  std::uniform_int_distribution<int32_t> column(0, n - 1);
+  for (int k = 0; k < 12; ++k) probe.push_back(column(rng));
+  probe.push_back(0);
+  probe.push_back(n - 1);
+  for (int32_t j : probe) {
+    request.products.push_back({{j, 1.0}});
+    // The device-like block of j: a neighbour, one row down, and one far.
+    request.blocks.push_back({j, (j + 1) % n, (j + 173) % n, (j + n / 2) % n});
+  }
+  LeastSquaresOptions options;
+  options.covariance = &request;
+  Result<LeastSquaresSolution> s = SolveSparseLeastSquares(rows, options);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_THAT(s->backend, HasSubstr("supernodal"));
+  const CovarianceResult& c = s->covariance;
+  ASSERT_TRUE(c.computed) << c.skipped_because;
+  for (size_t k = 0; k < probe.size(); ++k) {
+    const std::vector<double>& column_of_c = c.product[k];
+    const int32_t j = probe[k];
+    const double scale = std::abs(column_of_c[j]);
+    ASSERT_GT(scale, 0);
+    EXPECT_NEAR(c.variance[j], column_of_c[j], 1e-10 * scale) << "column " << j;
+    const std::vector<int32_t>& block = request.blocks[k];
+    for (size_t i = 0; i < block.size(); ++i) {
+      // Row i of the block's first column is C(block[i], j).
+      EXPECT_NEAR(c.block[k][i * block.size()], column_of_c[block[i]],
+                  1e-10 * scale)
+          << "C(" << block[i] << ", " << j << ")";
+    }
+  }
+}
+
 TEST(SparseLeastSquaresCovariance, SkipsWithAReasonAboveTheSizeLimit) {
   CovarianceRequest request;
   request.max_factor_nonzeros = 1;

@@ -46,10 +46,11 @@ struct CovarianceRequest {
   std::vector<std::vector<int32_t>> blocks;
   // Vectors b (sparse: column, value) for which C·b is wanted.
   std::vector<std::vector<std::pair<int32_t, double>>> products;
-  // Skip (and say so) when the Cholesky factor has more entries than this:
-  // the selected inversion costs about as much as the factorisation but runs
-  // without BLAS.
-  double max_factor_nonzeros = 2e6;
+  // Skip (and say so) when the Cholesky factor has more entries than this.
+  // The selected inversion overwrites the factor (no memory added) and costs
+  // about one more factorisation (dense BLAS kernels on supernodal factors:
+  // 1.1·10⁸ entries, 100 000 ranging devices, take about 6 s on one core).
+  double max_factor_nonzeros = 2e8;
 };
 
 struct CovarianceResult {

@@ -98,7 +98,8 @@ std::vector<double> RelativePivots(const cholmod_factor* factor);
 std::string FactorTooLargeForCovariance(double nonzeros, double limit);
 
 // Entries of C = D N⁻¹ D, N = L Lᵀ the factorised scaled normal matrix
-// (sparse_covariance.cc).
+// (sparse_covariance.cc). The factor is spent: a supernodal one holds the
+// selected inverse afterwards, a simplicial one may have been converted.
 Status ComputeCovariance(const CovarianceRequest& request,
                          const std::vector<double>& scale,
                          cholmod_factor* factor, cholmod_common* cc,

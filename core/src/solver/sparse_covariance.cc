@@ -93,16 +93,20 @@ Status ComputeCovariance(const CovarianceRequest& request,
     }
     cholmod_l_free_dense(&y, cc);
   }
-  if (!cholmod_l_change_factor(CHOLMOD_REAL, /*to_ll=*/1, /*to_super=*/0,
+  // A supernodal factor is inverted in place, block by block (it is spent
+  // afterwards); a simplicial one as LLᵀ, into a copy.
+  if (!factor->is_super &&
+      !cholmod_l_change_factor(CHOLMOD_REAL, /*to_ll=*/1, /*to_super=*/0,
                                /*to_packed=*/1, /*to_monotonic=*/1, factor,
                                cc)) {
     return Status(StatusCode::kNumerical,
                   "CHOLMOD could not convert the factor (out of memory?)");
   }
-  std::vector<double> z;
-  if (!SelectedInverse(*factor, &z)) {
+  SelectedInverse z;
+  if (!z.Compute(factor)) {
     out->skipped_because =
-        "internal: the factor's pattern is not closed under elimination";
+        "internal: the selected inversion failed (a pattern not closed under "
+        "elimination, or a diagonal block not positive definite)";
     return Status::Ok();
   }
   const Index* perm = static_cast<const Index*>(factor->Perm);
@@ -110,8 +114,7 @@ Status ComputeCovariance(const CovarianceRequest& request,
   for (Index k = 0; k < n; ++k) where[perm[k]] = k;
   out->variance.resize(static_cast<size_t>(n));
   for (Index j = 0; j < n; ++j) {
-    out->variance[j] =
-        SelectedEntry(*factor, z, where[j], where[j]) * scale[j] * scale[j];
+    out->variance[j] = z.Entry(where[j], where[j]) * scale[j] * scale[j];
   }
   out->block.clear();
   for (const auto& block : request.blocks) {
@@ -120,8 +123,7 @@ Status ComputeCovariance(const CovarianceRequest& request,
     for (size_t a = 0; a < size; ++a) {
       for (size_t b = 0; b < size; ++b) {
         const int32_t ja = block[a], jb = block[b];
-        c[a * size + b] = SelectedEntry(*factor, z, where[ja], where[jb]) *
-                          scale[ja] * scale[jb];
+        c[a * size + b] = z.Entry(where[ja], where[jb]) * scale[ja] * scale[jb];
       }
     }
     out->block.push_back(std::move(c));

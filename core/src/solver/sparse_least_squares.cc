@@ -254,18 +254,19 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
     cc->method[0].ordering = CHOLMOD_AMD;
     return cholmod_l_analyze(&pattern, cc);
   };
-  // The covariance blocks enlarge the factor's pattern: analyse without them
-  // first, and add them only when the covariance will be computed.
-  cholmod_factor* factor = analyse(m);
+  // The covariance blocks enlarge the factor's pattern: analyse with them,
+  // and again without them when the covariance is skipped.
   bool with_covariance = options.covariance != nullptr;
+  cholmod_factor* factor = analyse(with_covariance ? m + extra : m);
   if (factor != nullptr && with_covariance &&
       cc->lnz > options.covariance->max_factor_nonzeros) {
     solution.covariance.skipped_because = FactorTooLargeForCovariance(
         cc->lnz, options.covariance->max_factor_nonzeros);
     with_covariance = false;
-  } else if (factor != nullptr && with_covariance && extra > 0) {
-    cholmod_l_free_factor(&factor, cc);
-    factor = analyse(m + extra);
+    if (extra > 0) {
+      cholmod_l_free_factor(&factor, cc);
+      factor = analyse(m);
+    }
   }
   mt->ncol = static_cast<size_t>(with_covariance ? m + extra : m);
   solution.analyse_seconds = seconds_since(t0);
