@@ -18,6 +18,7 @@ usage:
       [--seeds 2002] [--grid] [--peers ceres-gn,scipy-lsqr-scaled]
       [--peers-build /tmp/peers-build] [--data /tmp/macrocal-scale]
       [--reps 1] [--plot docs/images/scaling.png] [--solver auto]
+      [--uncertainty off]
 
 The peers' Ceres program is built with
   cmake -S ../shared/peers/ceres -B /tmp/peers-build -DCMAKE_BUILD_TYPE=Release
@@ -113,9 +114,10 @@ class Rows:
                              self.truth[ok])), int((~ok).sum())
 
 
-def run_macrocal(binary, csv, out_json, solver, timeout):
+def run_macrocal(binary, csv, out_json, solver, uncertainty, timeout):
     cmd = [binary, "fit", csv, "--model", "tof", "--unit", "cm", "--method",
-           "joint", "--solver", solver, "--timings", "-o", out_json]
+           "joint", "--solver", solver, "--uncertainty", uncertainty,
+           "--timings", "-o", out_json]
     _, err, wall, rss = timed(cmd, timeout)
     line = re.search(r"timings: read ([\d.e+-]+) s, fit ([\d.e+-]+) s \(solver: "
                      r"assemble/analyse ([\d.e+-]+) s, factor/setup ([\d.e+-]+) s, "
@@ -164,6 +166,9 @@ def main():
     ap.add_argument("--peer-max-devices", type=int, default=100000)
     ap.add_argument("--data", default="/tmp/macrocal-scale")
     ap.add_argument("--solver", default="auto")
+    ap.add_argument("--uncertainty", default="off",
+                    help="macrocal's --uncertainty (default off: the peers "
+                         "compute no standard errors)")
     ap.add_argument("--reps", type=int, default=1)
     ap.add_argument("--timeout", type=int, default=1800)
     ap.add_argument("--plot", default="")
@@ -190,7 +195,8 @@ def main():
         for rep in range(a.reps):
             warm(csv)
             out_json = os.path.join(a.data, name + ".macrocal.json")
-            r = run_macrocal(a.macrocal, csv, out_json, a.solver, a.timeout)
+            r = run_macrocal(a.macrocal, csv, out_json, a.solver,
+                             a.uncertainty, a.timeout)
             r["err"], r["undetermined"] = rows.error(out_json)
             results.append(r)
         best = min(results, key=lambda r: r["wall"])

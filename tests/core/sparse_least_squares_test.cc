@@ -447,6 +447,54 @@ TEST(SparseLeastSquares, LargeGridProblemUsesSupernodalAndIsExact) {
   EXPECT_LT(s->weighted_rss, 1e-18 * b2);
 }
 
+TEST(SparseLeastSquares, ReweightedSolvesReuseTheAnalysisAndMatchFreshOnes) {
+  // The reweighted solves of a robust fit: same pattern, new weights. With
+  // a SymbolicReuse the second and third refactorise without analysing and
+  // give the answer of a fresh solve, bit for bit; a different pattern is
+  // analysed afresh, and a covariance solve neither uses nor keeps it.
+  std::vector<double> x_true;
+  SparseRows rows = GridProblem(60, &x_true, 7);
+  SymbolicReuse reuse;
+  LeastSquaresOptions with_reuse;
+  with_reuse.symbolic_reuse = &reuse;
+  for (int pass = 0; pass < 3; ++pass) {
+    for (int64_t i = 0; i < rows.num_rows; ++i) {
+      rows.weight[i] = 0.5 + static_cast<double>((i * (pass + 3)) % 7);
+    }
+    Result<LeastSquaresSolution> reused =
+        SolveSparseLeastSquares(rows, with_reuse);
+    Result<LeastSquaresSolution> fresh = SolveSparseLeastSquares(rows);
+    ASSERT_TRUE(reused.ok() && fresh.ok());
+    EXPECT_EQ(reuse.reuses(), pass);
+    EXPECT_EQ(reused->x, fresh->x);
+    EXPECT_EQ(reused->weighted_rss, fresh->weighted_rss);
+    EXPECT_EQ(reused->factor_nonzeros, fresh->factor_nonzeros);
+    EXPECT_EQ(reused->backend, fresh->backend);
+  }
+  // Another pattern: one row fewer.
+  SparseRows fewer = rows;
+  fewer.num_rows -= 1;
+  fewer.column.resize(fewer.num_rows * fewer.width);
+  fewer.value.resize(fewer.num_rows * fewer.width);
+  fewer.rhs.resize(fewer.num_rows);
+  fewer.weight.resize(fewer.num_rows);
+  Result<LeastSquaresSolution> other =
+      SolveSparseLeastSquares(fewer, with_reuse);
+  ASSERT_TRUE(other.ok());
+  EXPECT_EQ(reuse.reuses(), 2);
+  EXPECT_EQ(other->x, SolveSparseLeastSquares(fewer)->x);
+  CovarianceRequest request;
+  with_reuse.covariance = &request;
+  Result<LeastSquaresSolution> with_sigma =
+      SolveSparseLeastSquares(fewer, with_reuse);
+  ASSERT_TRUE(with_sigma.ok());
+  EXPECT_TRUE(with_sigma->covariance.computed);
+  EXPECT_EQ(reuse.reuses(), 2);
+  with_reuse.covariance = nullptr;
+  ASSERT_TRUE(SolveSparseLeastSquares(fewer, with_reuse).ok());
+  EXPECT_EQ(reuse.reuses(), 3);
+}
+
 TEST(SparseLeastSquares, AFactorThatDoesNotFitIsRefusedNotAllocated) {
   // A factor larger than the memory allowed is an error that says how
   // large and names the iterative solver, before the factorisation

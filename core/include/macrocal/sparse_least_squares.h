@@ -21,6 +21,7 @@
 #define MACROCAL_SPARSE_LEAST_SQUARES_H_
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -89,6 +90,28 @@ struct LeastSquaresSolution {
   CovarianceResult covariance;  // when requested
 };
 
+// Keeps the direct solver's fill-reducing ordering, symbolic analysis and
+// factor memory between solves whose systems have the same columns and the
+// same row pattern, such as the reweighted solves of a robust fit, where
+// only the weights change: each such solve after the first refactorises
+// without analysing. A solve whose pattern differs analyses and keeps its
+// own. Solves that compute a covariance neither use nor keep it (the
+// selected inversion spends the factor). Not shared between threads.
+class SymbolicReuse {
+ public:
+  SymbolicReuse();
+  ~SymbolicReuse();
+  SymbolicReuse(const SymbolicReuse&) = delete;
+  SymbolicReuse& operator=(const SymbolicReuse&) = delete;
+  // Solves that refactorised with the kept analysis.
+  int reuses() const;
+  struct State;  // internal (solver/cholmod_support.h)
+  State* state() { return state_.get(); }
+
+ private:
+  std::unique_ptr<State> state_;
+};
+
 struct LeastSquaresOptions {
   // A column whose pivot², relative to its (unit, after scaling) diagonal,
   // falls below this is reported as dependent.
@@ -121,6 +144,8 @@ struct LeastSquaresOptions {
   bool iterative_rank_check = true;
   // Non-null: also compute entries of (AᵀWA)⁻¹ (see above).
   const CovarianceRequest* covariance = nullptr;
+  // Non-null: the direct solver reuses (or keeps) its analysis there.
+  SymbolicReuse* symbolic_reuse = nullptr;
 };
 
 Result<LeastSquaresSolution> SolveSparseLeastSquares(

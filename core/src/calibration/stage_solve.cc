@@ -93,7 +93,13 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
     solve_options = SolveOptions();
     const bool robust_loss = options_.loss != Loss::kSquared;
     if (want_uncertainty && !robust_loss) solve_options.covariance = &request;
-    solved = SolveSparseLeastSquares(reduced, solve_options);
+    // The reweighted solves change only the weights: one analysis serves
+    // them all.
+    SymbolicReuse reweighted;
+    LeastSquaresOptions reweighted_options = SolveOptions();
+    reweighted_options.symbolic_reuse = &reweighted;
+    solved = SolveSparseLeastSquares(
+        reduced, robust_loss ? reweighted_options : solve_options);
     if (!solved.ok() && !corner_found_by.empty()) {
       return CornerNeedsDirect(corner_found_by, solved.status());
     }
@@ -141,7 +147,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
               std::max(robust[r], 1e-12) * (prior.empty() ? 1.0 : prior[r]);
         }
         Result<LeastSquaresSolution> next =
-            SolveSparseLeastSquares(reduced, SolveOptions());
+            SolveSparseLeastSquares(reduced, reweighted_options);
         if (!next.ok()) return next.status();
         ++irls_iterations;
         // The step and the solution measured by what they do to the

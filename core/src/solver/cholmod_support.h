@@ -8,6 +8,7 @@
 #include <cholmod.h>
 #include <dlfcn.h>
 
+#include <cstdint>
 #include <string>
 #include <thread>
 #include <vector>
@@ -36,6 +37,38 @@ class CholmodSession {
  private:
   cholmod_common common_;
 };
+
+}  // namespace macrocal::solver_internal
+
+namespace macrocal {
+
+// What a SymbolicReuse keeps: the session its factor was made in, the
+// factor (symbolic, or numeric from the last solve: refactorised in place),
+// and the pattern it was analysed for, by size and a hash of the system's
+// column pointers and row indices.
+struct SymbolicReuse::State {
+  solver_internal::CholmodSession session;
+  cholmod_factor* factor = nullptr;
+  SuiteSparse_long rows = 0, columns = 0, entries = 0;
+  uint64_t pattern_hash = 0;
+  double factor_nonzeros = 0;
+  std::string ordering_name;
+  int reuses = 0;
+  bool Matches(SuiteSparse_long m, SuiteSparse_long n, SuiteSparse_long nnz,
+               uint64_t hash) const {
+    return factor != nullptr && rows == m && columns == n && entries == nnz &&
+           pattern_hash == hash;
+  }
+  void Keep(cholmod_factor* f) {
+    if (factor != nullptr) cholmod_l_free_factor(&factor, session.get());
+    factor = f;
+  }
+  ~State() { Keep(nullptr); }
+};
+
+}  // namespace macrocal
+
+namespace macrocal::solver_internal {
 
 // CHOLMOD's name of an ordering method (CHOLMOD_AMD: "AMD").
 const char* OrderingName(int ordering);

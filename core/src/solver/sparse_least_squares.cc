@@ -95,6 +95,28 @@ std::vector<double> ColumnNorms(const SparseRows& rows) {
   return norm2;
 }
 
+SymbolicReuse::SymbolicReuse() : state_(std::make_unique<State>()) {}
+SymbolicReuse::~SymbolicReuse() = default;
+int SymbolicReuse::reuses() const { return state_->reuses; }
+
+namespace {
+
+// A hash of the system's pattern (column pointers and row indices of M).
+uint64_t PatternHash(const cholmod_sparse& mt) {
+  const Index* p = static_cast<const Index*>(mt.p);
+  const Index* ri = static_cast<const Index*>(mt.i);
+  uint64_t h = 0x9e3779b97f4a7c15ULL;
+  auto mix = [&h](uint64_t v) {
+    h ^= v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+  };
+  const Index ncol = static_cast<Index>(mt.ncol);
+  for (Index j = 0; j <= ncol; ++j) mix(static_cast<uint64_t>(p[j]));
+  for (Index e = 0; e < p[ncol]; ++e) mix(static_cast<uint64_t>(ri[e]));
+  return h;
+}
+
+}  // namespace
+
 Result<LeastSquaresSolution> SolveSparseLeastSquares(
     const SparseRows& rows, const LeastSquaresOptions& options) {
   const Index n = rows.num_columns;
@@ -142,8 +164,13 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
 
   UseHugePagesForLargeBlocks();
   const SerialOpenMpRegions serial_cholmod_loops;
-  CholmodSession session;
-  cholmod_common* cc = session.get();
+  SymbolicReuse::State* reuse =
+      options.symbolic_reuse != nullptr && options.covariance == nullptr
+          ? options.symbolic_reuse->state()
+          : nullptr;
+  CholmodSession local_session;
+  cholmod_common* cc =
+      reuse != nullptr ? reuse->session.get() : local_session.get();
 
   // M = (A D)ᵀ √W, an n × m matrix whose column i is row i of A. For a
   // covariance request, every block adds a column of explicit zeros: it
@@ -257,7 +284,19 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   // The covariance blocks enlarge the factor's pattern: analyse with them,
   // and again without them when the covariance is skipped.
   bool with_covariance = options.covariance != nullptr;
-  cholmod_factor* factor = analyse(with_covariance ? m + extra : m);
+  cholmod_factor* factor = nullptr;
+  const uint64_t pattern_hash = reuse != nullptr ? PatternHash(*mt) : 0;
+  const bool reused =
+      reuse != nullptr &&
+      reuse->Matches(m, n, static_cast<Index>(nnz), pattern_hash);
+  if (reused) {
+    factor = reuse->factor;
+    ordering_name = reuse->ordering_name;
+    cc->lnz = reuse->factor_nonzeros;
+    ++reuse->reuses;
+  } else {
+    factor = analyse(with_covariance ? m + extra : m);
+  }
   if (factor != nullptr && with_covariance &&
       cc->lnz > options.covariance->max_factor_nonzeros) {
     solution.covariance.skipped_because = FactorTooLargeForCovariance(
@@ -276,8 +315,19 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
                                               ", out of memory?)");
   }
   auto free_factor = [cc](cholmod_factor* f) { cholmod_l_free_factor(&f, cc); };
+  // A kept analysis belongs to the SymbolicReuse; one made here is kept
+  // there, or freed on return.
   std::unique_ptr<cholmod_factor, decltype(free_factor)> factor_owner(
-      factor, free_factor);
+      reuse != nullptr ? nullptr : factor, free_factor);
+  if (reuse != nullptr && !reused) {
+    reuse->Keep(factor);
+    reuse->rows = m;
+    reuse->columns = n;
+    reuse->entries = static_cast<Index>(nnz);
+    reuse->pattern_hash = pattern_hash;
+    reuse->factor_nonzeros = cc->lnz;
+    reuse->ordering_name = ordering_name;
+  }
   // The numeric factor's values (a supernodal factor stores its supernodes
   // as dense blocks, xsize ≥ lnz) must fit in memory: past it the system
   // kills the process rather than refusing an allocation.
