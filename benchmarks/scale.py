@@ -19,6 +19,7 @@ usage:
       [--peers-build /tmp/peers-build] [--data /tmp/macrocal-scale]
       [--reps 1] [--plot docs/images/scaling.png] [--solver auto]
       [--uncertainty off]
+  benchmarks/scale.py --replot TABLE.md --plot docs/images/scaling.png
 
 The peers' Ceres program is built with
   cmake -S ../shared/peers/ceres -B /tmp/peers-build -DCMAKE_BUILD_TYPE=Release
@@ -154,7 +155,7 @@ def fmt(v, digits=3):
 def main():
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("macrocal")
+    ap.add_argument("macrocal", nargs="?", default="build/release/apps/macrocal")
     ap.add_argument("--sizes", default="1000,10000,100000")
     ap.add_argument("--seeds", default="2002")
     ap.add_argument("--grid", action="store_true",
@@ -172,7 +173,13 @@ def main():
     ap.add_argument("--reps", type=int, default=1)
     ap.add_argument("--timeout", type=int, default=1800)
     ap.add_argument("--plot", default="")
+    ap.add_argument("--replot", default="",
+                    help="a table this script printed: fit and plot its "
+                         "macrocal rows again, running nothing")
     a = ap.parse_args()
+    if a.replot:
+        report_growth(points_from_table(a.replot), a.plot)
+        return 0
     os.makedirs(a.data, exist_ok=True)
     sets = []
     for n in [int(s) for s in a.sizes.split(",") if s]:
@@ -223,32 +230,67 @@ def main():
                   f"{fmt(r['rss'], 4)} | {100 * r['err']:.4f} % | {delta} |",
                   flush=True)
         if name.startswith("rgg_"):
-            points.append((len(rows.d), best["wall"]))
-    if len(points) >= 2:
-        x = np.log10([p[0] for p in points])
-        y = np.log10([p[1] for p in points])
-        slope, intercept = np.polyfit(x, y, 1)
-        print(f"\nwall time ~ observations^{slope:.2f} "
-              f"(least squares on log-log, {len(points)} runs)")
-        if a.plot:
-            import matplotlib
-            matplotlib.use("Agg")
-            import matplotlib.pyplot as plt
-            fig, ax = plt.subplots(figsize=(6, 4))
-            ax.loglog([p[0] for p in points], [p[1] for p in points], "o",
-                      label="macrocal fit (whole program)")
-            xs = np.array([min(x), max(x)])
-            ax.loglog(10 ** xs, 10 ** (intercept + slope * xs), "-",
-                      label=f"fit: time ∝ rows^{slope:.2f}")
-            ax.set_xlabel("observations (rows)")
-            ax.set_ylabel("wall time, s")
-            ax.set_title("macrocal fit --model tof, random networks")
-            ax.grid(True, which="both", alpha=0.3)
-            ax.legend()
-            fig.tight_layout()
-            fig.savefig(a.plot, dpi=120)
-            print(f"plot: {a.plot}")
+            points.append((len(rows.d), best["wall"], solver))
+    report_growth(points, a.plot)
 
+
+def points_from_table(path):
+    """(rows, wall s, solver) of the macrocal rgg_ rows of a printed table."""
+    points = []
+    with open(path) as f:
+        for line in f:
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if (len(cells) >= 11 and cells[0].startswith("rgg_") and
+                    cells[3] == "macrocal"):
+                points.append((int(cells[1].replace(",", "")),
+                               float(cells[10]), cells[4].split(" ")[0]))
+    return points
+
+
+def report_growth(points, plot, past_startup=100000):
+    """Fits wall time against rows on log-log axes and plots it.
+
+    The exponent is fitted on the runs of at least `past_startup` rows,
+    where the fixed cost of starting the program (about 0.05 s) no longer
+    counts; the fit over every run is printed too."""
+    if len(points) < 2:
+        return
+    rows = np.array([p[0] for p in points], dtype=float)
+    wall = np.array([p[1] for p in points], dtype=float)
+    slope_all, _ = np.polyfit(np.log10(rows), np.log10(wall), 1)
+    large = rows >= past_startup
+    fit_rows = rows[large] if large.sum() >= 2 else rows
+    fit_wall = wall[large] if large.sum() >= 2 else wall
+    slope, intercept = np.polyfit(np.log10(fit_rows), np.log10(fit_wall), 1)
+    print(f"\nwall time ~ observations^{slope:.2f} from {int(fit_rows.min()):,} "
+          f"rows on ({len(fit_rows)} runs); ^{slope_all:.2f} over all "
+          f"{len(rows)} runs (least squares on log-log)")
+    if not plot:
+        return
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for solver, marker in (("CHOLMOD", "o"), ("AMG-PCG", "s"),
+                           ("Jacobi-CG", "^")):
+        pick = [i for i, p in enumerate(points) if p[2].startswith(solver)]
+        if pick:
+            label = {"CHOLMOD": "direct (CHOLMOD)", "AMG-PCG":
+                     "AMG-preconditioned CG (hypre)",
+                     "Jacobi-CG": "Jacobi CG"}[solver]
+            ax.loglog(rows[pick], wall[pick], marker, label=label)
+    xs = np.log10(np.array([fit_rows.min(), fit_rows.max()]))
+    ax.loglog(10 ** xs, 10 ** (intercept + slope * xs), "-",
+              label=f"fit from {int(fit_rows.min()):,} rows: "
+                    f"time ∝ rows^{slope:.2f}")
+    ax.set_xlabel("observations (rows)")
+    ax.set_ylabel("wall time, s (whole program)")
+    ax.set_title("macrocal fit --model tof, random networks, 2 cores")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(plot, dpi=120, metadata={"Software": None})
+    print(f"plot: {plot}")
 
 if __name__ == "__main__":
     sys.exit(main())

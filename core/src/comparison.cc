@@ -50,6 +50,10 @@ Result<std::vector<MethodComparison>> CompareMethods(
     CalibrationOptions copt = options.calibration;
     copt.method = method;
     copt.uncertainty = UncertaintyMode::kOff;  // compare reports errors only
+    // The folds eliminate the parameters in the order found for the whole
+    // network: one ordering instead of one per fold.
+    EliminationOrders orders;
+    copt.elimination_orders = &orders;
     Result<CalibrationResult> full = Calibrate(model, obs, copt);
     if (!full.ok()) {
       row.ok = false;

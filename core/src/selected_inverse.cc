@@ -103,8 +103,7 @@ double SelectedInverse::Entry(Index a, Index b) const {
   if (row < super[s + 1]) return z_[static_cast<size_t>(at + row - super[s])];
   const Index* first = rows + pi[s] + ncols;
   const Index* last = rows + pi[s + 1];
-  const Index* hit = rows_sorted_ ? std::lower_bound(first, last, row)
-                                  : std::find(first, last, row);
+  const Index* hit = std::lower_bound(first, last, row);
   if (hit == last || *hit != row) return kNaN;
   return z_[static_cast<size_t>(at + (hit - (rows + pi[s])))];
 }

@@ -48,7 +48,6 @@ class SelectedInverse {
   const double* z_ = nullptr;  // Z in the layout of factor->x
   std::vector<double> simplicial_z_;
   std::vector<Index> super_of_;  // supernodal: the supernode of each column
-  bool rows_sorted_ = false;     // supernodal: rows below each block sorted
 };
 
 }  // namespace macrocal

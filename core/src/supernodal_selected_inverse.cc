@@ -48,7 +48,6 @@ bool SelectedInverse::ComputeSupernodal() {
   double* zx = static_cast<double*>(factor.x);  // L, then Z
   constexpr Index kMaxBlas = 2147483647;
   super_of_.assign(static_cast<size_t>(n), -1);
-  rows_sorted_ = true;
   for (Index s = 0; s < nsuper; ++s) {
     const Index ncols = super[s + 1] - super[s];
     const Index nrows = pi[s + 1] - pi[s];
@@ -57,8 +56,9 @@ bool SelectedInverse::ComputeSupernodal() {
     for (Index k = 0; k < ncols; ++k) {
       if (rows[pi[s] + k] != super[s] + k) return false;
     }
-    for (Index k = ncols + 1; k < nrows; ++k) {
-      rows_sorted_ &= rows[pi[s] + k - 1] < rows[pi[s] + k];
+    // CHOLMOD keeps every supernode's rows increasing; Entry relies on it.
+    for (Index k = 1; k < nrows; ++k) {
+      if (rows[pi[s] + k - 1] >= rows[pi[s] + k]) return false;
     }
   }
   std::vector<double> z_rr;  // Z_RR, dense, lower triangle

@@ -57,6 +57,7 @@
 #define MACROCAL_CALIBRATION_H_
 
 #include <limits>
+#include <map>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -109,6 +110,17 @@ struct ParameterPrior {
   double sigma = 1;
 };
 
+// The orders in which the direct solver eliminated each stage's parameters,
+// remembered across fits of one network (compare fits every fold of it): a
+// fit given one records, per stage, the order its first solve used, and a
+// later fit eliminates the same parameters in that order instead of
+// computing an ordering again (METIS). Only the speed depends on it.
+struct EliminationOrders {
+  // Stage description -> rank per (device · slots + slot), −1 where the
+  // stage had no such unknown.
+  std::map<std::string, std::vector<int64_t>> rank;
+};
+
 struct CalibrationOptions {
   Method method = Method::kJoint;
   GaugePolicy gauge = GaugePolicy::kSumToZero;
@@ -143,6 +155,8 @@ struct CalibrationOptions {
   // method's stages done, "finishing"); may be null. Solvers may report
   // finer fractions of "solving" through it.
   ProgressSink* progress = nullptr;
+  // Non-null: orders to reuse, and to record (see EliminationOrders).
+  EliminationOrders* elimination_orders = nullptr;
 
   // kInvalidArgument naming the first option that cannot be used: a tuning
   // constant that is not a finite number ≥ 0, iteration limits below 1, a

@@ -48,9 +48,10 @@ struct CovarianceRequest {
   // Vectors b (sparse: column, value) for which C·b is wanted.
   std::vector<std::vector<std::pair<int32_t, double>>> products;
   // Skip (and say so) when the Cholesky factor has more entries than this.
-  // The selected inversion overwrites the factor (no memory added) and costs
-  // about one more factorisation (dense BLAS kernels on supernodal factors:
-  // 1.1·10⁸ entries, 100 000 ranging devices, take about 6 s on one core).
+  // The selected inversion overwrites the factor (only workspace added) and
+  // costs about one more factorisation (dense BLAS kernels on supernodal
+  // factors: 1.1·10⁸ entries, 100 000 ranging devices, take about 6 s on one
+  // core).
   double max_factor_nonzeros = 2e8;
 };
 
@@ -83,10 +84,13 @@ struct LeastSquaresSolution {
   int iterations = 0;
   double iterative_residual = 0;
   double relative_gradient = 0;
-  double analyse_seconds = 0;   // fill-reducing ordering, symbolic
-  double factor_seconds = 0;    // numeric factorisation of AᵀA
-  double solve_seconds = 0;     // triangular solves and refinement
-  double factor_nonzeros = 0;   // entries of the Cholesky factor
+  double analyse_seconds = 0;  // fill-reducing ordering, symbolic
+  double factor_seconds = 0;   // numeric factorisation of AᵀA
+  double solve_seconds = 0;    // triangular solves and refinement
+  double factor_nonzeros = 0;  // entries of the Cholesky factor
+  // The direct solver, from nested_dissection_min_columns columns on: the
+  // columns in the order the factor eliminated them.
+  std::vector<int32_t> elimination_order;
   CovarianceResult covariance;  // when requested
 };
 
@@ -105,6 +109,8 @@ class SymbolicReuse {
   SymbolicReuse& operator=(const SymbolicReuse&) = delete;
   // Solves that refactorised with the kept analysis.
   int reuses() const;
+  // Frees what is kept (the factor's memory) now.
+  void Release();
   struct State;  // internal (solver/cholmod_support.h)
   State* state() { return state_.get(); }
 
@@ -146,6 +152,12 @@ struct LeastSquaresOptions {
   const CovarianceRequest* covariance = nullptr;
   // Non-null: the direct solver reuses (or keeps) its analysis there.
   SymbolicReuse* symbolic_reuse = nullptr;
+  // Non-null, of size num_columns, and from nested_dissection_min_columns
+  // columns on: the direct solver eliminates the columns by increasing rank
+  // (ties by index) instead of computing an ordering, such as the whole
+  // network's order for a fold of it. Any ranking gives the same solution;
+  // a poor one costs fill.
+  const std::vector<int64_t>* column_rank = nullptr;
 };
 
 Result<LeastSquaresSolution> SolveSparseLeastSquares(

@@ -91,15 +91,18 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
     request = want_uncertainty ? UncertaintyRequest(compact, &device_block)
                                : CovarianceRequest();
     solve_options = SolveOptions();
+    const std::vector<int64_t> column_rank = RememberedOrder(stage, expand);
+    if (!column_rank.empty()) solve_options.column_rank = &column_rank;
     const bool robust_loss = options_.loss != Loss::kSquared;
     if (want_uncertainty && !robust_loss) solve_options.covariance = &request;
     // The reweighted solves change only the weights: one analysis serves
     // them all.
     SymbolicReuse reweighted;
-    LeastSquaresOptions reweighted_options = SolveOptions();
+    LeastSquaresOptions reweighted_options = solve_options;
     reweighted_options.symbolic_reuse = &reweighted;
     solved = SolveSparseLeastSquares(
         reduced, robust_loss ? reweighted_options : solve_options);
+    if (solved.ok()) RememberOrder(stage, expand, solved->elimination_order);
     if (!solved.ok() && !corner_found_by.empty()) {
       return CornerNeedsDirect(corner_found_by, solved.status());
     }
@@ -169,6 +172,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
           break;
         }
       }
+      reweighted.Release();  // before the covariance's own factor
       if (want_uncertainty && solved->dependent.empty()) {
         // The covariance at the final weights (one more solve).
         solve_options.covariance = &request;
@@ -184,6 +188,7 @@ Result<StageOutcome> StageSolver::Solve(const Stage& stage) {
                          " iterations; the last iterate is reported");
       }
     }
+    reweighted.Release();  // the weak-part solves make factors of their own
     if (solved->dependent.empty()) break;
     if (solved->iterations > 0 && !force_direct_) {
       // The iterative solver's rank check found a weak corner: isolating

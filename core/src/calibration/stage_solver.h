@@ -174,6 +174,15 @@ class StageSolver {
   // [weak-parts] The sum-to-zero conditions without the invisible unknowns
   // (they have no value to sum).
   void DropInvisibleFromConditions();
+  // The elimination order remembered for this stage (EliminationOrders), as
+  // a rank per reduced column (`expand` maps them to unknowns); empty when
+  // none is remembered or it covers less than 9/10 of the columns.
+  std::vector<int64_t> RememberedOrder(
+      const Stage& stage, const std::vector<int32_t>& expand) const;
+  // Records `order` (reduced columns, as eliminated) for this stage unless
+  // one is remembered already.
+  void RememberOrder(const Stage& stage, const std::vector<int32_t>& expand,
+                     const std::vector<int32_t>& order) const;
   // The kUnidentifiable status of the old (strict) behaviour.
   // What the iterative rank check found: the count and the first names of
   // `dependent` (compact indices, `expand` maps them to unknowns).

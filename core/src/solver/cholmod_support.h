@@ -8,6 +8,7 @@
 #include <cholmod.h>
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <thread>
@@ -44,24 +45,40 @@ namespace macrocal {
 
 // What a SymbolicReuse keeps: the session its factor was made in, the
 // factor (symbolic, or numeric from the last solve: refactorised in place),
-// and the pattern it was analysed for, by size and a hash of the system's
-// column pointers and row indices.
+// and the pattern it was analysed for (M's column pointers and row indices,
+// compared exactly: a supernodal refactorisation needs the same pattern).
 struct SymbolicReuse::State {
   solver_internal::CholmodSession session;
   cholmod_factor* factor = nullptr;
-  SuiteSparse_long rows = 0, columns = 0, entries = 0;
-  uint64_t pattern_hash = 0;
+  SuiteSparse_long rows = 0;  // M's rows: the unknowns
+  std::vector<SuiteSparse_long> column_start, row_index;
   double factor_nonzeros = 0;
   std::string ordering_name;
   int reuses = 0;
-  bool Matches(SuiteSparse_long m, SuiteSparse_long n, SuiteSparse_long nnz,
-               uint64_t hash) const {
-    return factor != nullptr && rows == m && columns == n && entries == nnz &&
-           pattern_hash == hash;
+  bool Matches(const cholmod_sparse& mt) const {
+    if (factor == nullptr || static_cast<SuiteSparse_long>(mt.nrow) != rows ||
+        mt.ncol + 1 != column_start.size()) {
+      return false;
+    }
+    const auto* p = static_cast<const SuiteSparse_long*>(mt.p);
+    const auto* i = static_cast<const SuiteSparse_long*>(mt.i);
+    return std::equal(column_start.begin(), column_start.end(), p) &&
+           static_cast<size_t>(p[mt.ncol]) == row_index.size() &&
+           std::equal(row_index.begin(), row_index.end(), i);
   }
-  void Keep(cholmod_factor* f) {
+  // Keeps `f`, analysed for `mt`'s pattern (or nothing: f null).
+  void Keep(cholmod_factor* f, const cholmod_sparse* mt = nullptr) {
     if (factor != nullptr) cholmod_l_free_factor(&factor, session.get());
     factor = f;
+    std::vector<SuiteSparse_long>().swap(column_start);
+    std::vector<SuiteSparse_long>().swap(row_index);
+    rows = 0;
+    if (f == nullptr || mt == nullptr) return;
+    const auto* p = static_cast<const SuiteSparse_long*>(mt->p);
+    const auto* i = static_cast<const SuiteSparse_long*>(mt->i);
+    rows = static_cast<SuiteSparse_long>(mt->nrow);
+    column_start.assign(p, p + mt->ncol + 1);
+    row_index.assign(i, i + p[mt->ncol]);
   }
   ~State() { Keep(nullptr); }
 };

@@ -98,24 +98,7 @@ std::vector<double> ColumnNorms(const SparseRows& rows) {
 SymbolicReuse::SymbolicReuse() : state_(std::make_unique<State>()) {}
 SymbolicReuse::~SymbolicReuse() = default;
 int SymbolicReuse::reuses() const { return state_->reuses; }
-
-namespace {
-
-// A hash of the system's pattern (column pointers and row indices of M).
-uint64_t PatternHash(const cholmod_sparse& mt) {
-  const Index* p = static_cast<const Index*>(mt.p);
-  const Index* ri = static_cast<const Index*>(mt.i);
-  uint64_t h = 0x9e3779b97f4a7c15ULL;
-  auto mix = [&h](uint64_t v) {
-    h ^= v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
-  };
-  const Index ncol = static_cast<Index>(mt.ncol);
-  for (Index j = 0; j <= ncol; ++j) mix(static_cast<uint64_t>(p[j]));
-  for (Index e = 0; e < p[ncol]; ++e) mix(static_cast<uint64_t>(ri[e]));
-  return h;
-}
-
-}  // namespace
+void SymbolicReuse::Release() { state_->Keep(nullptr); }
 
 Result<LeastSquaresSolution> SolveSparseLeastSquares(
     const SparseRows& rows, const LeastSquaresOptions& options) {
@@ -263,6 +246,19 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
     pattern.ncol = static_cast<size_t>(columns);
     pattern.xtype = CHOLMOD_PATTERN;
     pattern.x = nullptr;
+    if (n >= options.nested_dissection_min_columns &&
+        options.column_rank != nullptr &&
+        options.column_rank->size() == static_cast<size_t>(n)) {
+      std::vector<Index> perm(static_cast<size_t>(n));
+      std::iota(perm.begin(), perm.end(), Index{0});
+      const std::vector<int64_t>& rank = *options.column_rank;
+      std::stable_sort(perm.begin(), perm.end(),
+                       [&rank](Index a, Index b) { return rank[a] < rank[b]; });
+      cc->nmethods = 1;
+      cc->method[0].ordering = CHOLMOD_GIVEN;
+      ordering_name = "given (" + std::to_string(n) + " ranked columns)";
+      return cholmod_l_analyze_p(&pattern, perm.data(), nullptr, 0, cc);
+    }
     if (n >= options.nested_dissection_min_columns) {
       std::vector<Index> perm;
       Index groups = 0;
@@ -285,10 +281,7 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   // and again without them when the covariance is skipped.
   bool with_covariance = options.covariance != nullptr;
   cholmod_factor* factor = nullptr;
-  const uint64_t pattern_hash = reuse != nullptr ? PatternHash(*mt) : 0;
-  const bool reused =
-      reuse != nullptr &&
-      reuse->Matches(m, n, static_cast<Index>(nnz), pattern_hash);
+  const bool reused = reuse != nullptr && reuse->Matches(*mt);
   if (reused) {
     factor = reuse->factor;
     ordering_name = reuse->ordering_name;
@@ -320,11 +313,7 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   std::unique_ptr<cholmod_factor, decltype(free_factor)> factor_owner(
       reuse != nullptr ? nullptr : factor, free_factor);
   if (reuse != nullptr && !reused) {
-    reuse->Keep(factor);
-    reuse->rows = m;
-    reuse->columns = n;
-    reuse->entries = static_cast<Index>(nnz);
-    reuse->pattern_hash = pattern_hash;
+    reuse->Keep(factor, mt);
     reuse->factor_nonzeros = cc->lnz;
     reuse->ordering_name = ordering_name;
   }
@@ -336,7 +325,9 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   const double limit = options.max_factor_bytes > 0
                            ? options.max_factor_bytes
                            : solver_internal::AvailableMemoryBytes();
-  if (limit > 0 && factor_bytes > limit) {
+  // A kept factor that holds values already has its memory.
+  const bool allocated = reused && factor->xtype != CHOLMOD_PATTERN;
+  if (!allocated && limit > 0 && factor_bytes > limit) {
     const auto gib = [](double bytes) {
       return FormatSignificant(bytes / (1024.0 * 1024 * 1024), 3) + " GiB";
     };
@@ -365,6 +356,10 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
     return Status(StatusCode::kNumerical,
                   "CHOLMOD factorisation failed (status " +
                       std::to_string(cc->status) + ")");
+  }
+  if (n >= options.nested_dissection_min_columns) {
+    const Index* perm = static_cast<const Index*>(factor->Perm);
+    solution.elimination_order.assign(perm, perm + n);
   }
   const std::vector<double> pivot = RelativePivots(factor);
   for (Index j = 0; j < n; ++j) {

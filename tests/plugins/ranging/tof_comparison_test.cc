@@ -1,7 +1,5 @@
 // AssignFolds (by directed pair, seeded, balanced) and CompareMethods on
 // noise-free simulated time-of-flight data.
-#include "macrocal/comparison.h"
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -15,6 +13,7 @@
 #include <vector>
 
 #include "macrocal/calibration.h"
+#include "macrocal/comparison.h"
 #include "ranging/tof_model.h"
 #include "ranging/tof_simulator.h"
 
@@ -137,6 +136,50 @@ TEST(AssignFolds, ReversedPairsAreDistinctPairs) {
 
 TEST(AssignFolds, EmptyObservations) {
   EXPECT_TRUE(AssignFolds(PairObservations(), 5, 1).empty());
+}
+
+TEST(EliminationOrders, AFitRemembersItsOrderAndTheNextReusesIt) {
+  // 6000 devices, 24 000 unknowns: the direct solver orders by nested
+  // dissection. The first fit records the order per stage; a fit of a fold
+  // (a fifth of the rows dropped) eliminates in that order and gets the
+  // answer of a fit that computes its own.
+  ranging::SimulationOptions o;
+  o.layout = ranging::Layout::kRandom;
+  o.devices = 6000;
+  o.seed = 4;
+  o.noise_cm = 2;
+  const PairObservations obs = Simulated(o);
+  const ranging::TofModel model{ranging::TofOptions{"cm"}};
+  CalibrationOptions options;
+  options.uncertainty = UncertaintyMode::kOff;
+  EliminationOrders orders;
+  options.elimination_orders = &orders;
+  Result<CalibrationResult> full = Calibrate(model, obs, options);
+  ASSERT_TRUE(full.ok()) << full.status().message();
+  ASSERT_EQ(orders.rank.size(), 1u);
+  const std::vector<int64_t>& rank = orders.rank.begin()->second;
+  EXPECT_GT(
+      std::count_if(rank.begin(), rank.end(), [](int64_t r) { return r >= 0; }),
+      20000);
+  std::vector<uint8_t> keep(obs.size());
+  for (int64_t i = 0; i < obs.size(); ++i) keep[i] = i % 5 != 2;
+  const PairObservations fold = obs.Subset(keep);
+  Result<CalibrationResult> reused = Calibrate(model, fold, options);
+  CalibrationOptions fresh_options = options;
+  fresh_options.elimination_orders = nullptr;
+  Result<CalibrationResult> fresh = Calibrate(model, fold, fresh_options);
+  ASSERT_TRUE(reused.ok() && fresh.ok());
+  EXPECT_THAT(reused->statistics.backend, HasSubstr("given"));
+  EXPECT_THAT(fresh->statistics.backend, HasSubstr("METIS"));
+  // Fill comparable to the fold's own nested dissection.
+  EXPECT_LT(reused->statistics.factor_nonzeros,
+            1.5 * fresh->statistics.factor_nonzeros);
+  const std::vector<double>& a = reused->values.raw();
+  const std::vector<double>& b = fresh->values.raw();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t k = 0; k < a.size(); ++k) {
+    EXPECT_NEAR(a[k], b[k], 1e-8 * (1 + std::abs(b[k]))) << "value " << k;
+  }
 }
 
 class CompareMethodsTest : public ::testing::Test {
