@@ -217,6 +217,15 @@ Result<CalibrationResult> Calibrate(const Model& model,
   // (after the restart from the defaults) with weak corners allowed.
   CalibrationOptions strict_options = options;
   strict_options.strict = true;
+  // Every solve of a stage (a nonlinear model's Gauss–Newton iterations,
+  // the restart) eliminates in the order the first one found, unless the
+  // caller keeps the orders.
+  CalibrationOptions relaxed_options = options;
+  EliminationOrders own_orders;
+  if (options.elimination_orders == nullptr) {
+    strict_options.elimination_orders = &own_orders;
+    relaxed_options.elimination_orders = &own_orders;
+  }
   for (size_t k = 0; k < stages.size(); ++k) {
     const Stage& stage = stages[k];
     ReportProgress(options.progress, "solving",
@@ -245,13 +254,13 @@ Result<CalibrationResult> Calibrate(const Model& model,
           !again.ok()) {
         return again.status();
       }
-      outcome = SolveNonlinearStage(model, observations, stage, options, user,
-                                    &result.values, &result.notes,
+      outcome = SolveNonlinearStage(model, observations, stage, relaxed_options,
+                                    user, &result.values, &result.notes,
                                     &result.uncertainty, &summary);
     } else if (model.nonlinear() && !options.strict && !outcome.ok() &&
                outcome.status().code() == StatusCode::kUnidentifiable) {
-      outcome = SolveNonlinearStage(model, observations, stage, options, user,
-                                    &result.values, &result.notes,
+      outcome = SolveNonlinearStage(model, observations, stage, relaxed_options,
+                                    user, &result.values, &result.notes,
                                     &result.uncertainty, &summary);
     }
     if (!outcome.ok()) return outcome.status();

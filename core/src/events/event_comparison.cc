@@ -171,6 +171,10 @@ Result<std::vector<EventMethodComparison>> CompareEventMethods(
     CalibrationOptions copt = options.calibration;
     copt.method = method;
     copt.uncertainty = UncertaintyMode::kOff;
+    // The folds eliminate in the order the whole fit found (the devices,
+    // and so the keys of the order, are the same in every fold).
+    EliminationOrders orders;
+    copt.elimination_orders = &orders;
     Result<EventFitResult> fit = CalibrateEvents(model, obs, copt);
     if (!fit.ok()) {
       if (fit.status().code() == StatusCode::kInvalidArgument) {
