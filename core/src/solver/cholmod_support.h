@@ -140,6 +140,16 @@ class SerialOpenMpRegions {
 bool CompressedNestedDissection(const cholmod_sparse& mt,
                                 std::vector<Index>* perm, Index* num_groups);
 
+// The symbolic analysis of M Mᵀ for M's first `columns` columns (M = mt,
+// unknowns × rows) with its fill-reducing ordering (fill_ordering.cc):
+// the caller's ranks (options.column_rank), nested dissection on the
+// compressed column graph from options.nested_dissection_min_columns
+// unknowns, or AMD below. Names the ordering in `ordering_name`.
+cholmod_factor* AnalyseWithOrdering(const cholmod_sparse& mt, Index columns,
+                                    const LeastSquaresOptions& options,
+                                    cholmod_common* cc,
+                                    std::string* ordering_name);
+
 // Pivot (as a fraction of the unit diagonal) of every column of L, indexed
 // by the original (unpermuted) column.
 std::vector<double> RelativePivots(const cholmod_factor* factor);

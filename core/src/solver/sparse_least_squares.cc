@@ -23,10 +23,10 @@
 
 namespace macrocal {
 
+using solver_internal::AnalyseWithOrdering;
 using solver_internal::Choice;
 using solver_internal::CholmodSession;
 using solver_internal::ChooseSolver;
-using solver_internal::CompressedNestedDissection;
 using solver_internal::ComputeCovariance;
 using solver_internal::FactorTooLargeForCovariance;
 using solver_internal::Index;
@@ -233,49 +233,10 @@ Result<LeastSquaresSolution> SolveSparseLeastSquares(
   auto seconds_since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
   };
-  // Fill-reducing ordering: AMD for small problems, where it is cheap and
-  // good; nested dissection on the compressed column graph for large ones
-  // (on geometric networks its factor is far smaller, and one ordering
-  // instead of CHOLMOD trying several halves the analysis). The analysis
-  // sees only the pattern (a view of mt without values), so the copies
-  // CHOLMOD makes of it carry no values either.
   Clock::time_point t0 = Clock::now();
   std::string ordering_name;
-  auto analyse = [&](Index columns) -> cholmod_factor* {
-    cholmod_sparse pattern = *mt;
-    pattern.ncol = static_cast<size_t>(columns);
-    pattern.xtype = CHOLMOD_PATTERN;
-    pattern.x = nullptr;
-    if (n >= options.nested_dissection_min_columns &&
-        options.column_rank != nullptr &&
-        options.column_rank->size() == static_cast<size_t>(n)) {
-      std::vector<Index> perm(static_cast<size_t>(n));
-      std::iota(perm.begin(), perm.end(), Index{0});
-      const std::vector<int64_t>& rank = *options.column_rank;
-      std::stable_sort(perm.begin(), perm.end(),
-                       [&rank](Index a, Index b) { return rank[a] < rank[b]; });
-      cc->nmethods = 1;
-      cc->method[0].ordering = CHOLMOD_GIVEN;
-      ordering_name = "given (" + std::to_string(n) + " ranked columns)";
-      return cholmod_l_analyze_p(&pattern, perm.data(), nullptr, 0, cc);
-    }
-    if (n >= options.nested_dissection_min_columns) {
-      std::vector<Index> perm;
-      Index groups = 0;
-      if (CompressedNestedDissection(pattern, &perm, &groups)) {
-        cc->nmethods = 1;
-        cc->method[0].ordering = CHOLMOD_GIVEN;
-        ordering_name = "METIS on " + std::to_string(groups) + " column groups";
-        return cholmod_l_analyze_p(&pattern, perm.data(), nullptr, 0, cc);
-      }
-      cc->nmethods = 2;
-      cc->method[0].ordering = CHOLMOD_AMD;
-      cc->method[1].ordering = CHOLMOD_METIS;
-      return cholmod_l_analyze(&pattern, cc);
-    }
-    cc->nmethods = 1;
-    cc->method[0].ordering = CHOLMOD_AMD;
-    return cholmod_l_analyze(&pattern, cc);
+  auto analyse = [&](Index columns) {
+    return AnalyseWithOrdering(*mt, columns, options, cc, &ordering_name);
   };
   // The covariance blocks enlarge the factor's pattern: analyse with them,
   // and again without them when the covariance is skipped.
