@@ -33,7 +33,8 @@ if(MACROCAL_FUZZ)
   endif()
   # Every library is instrumented for coverage and checked by ASan + UBSan;
   # only the harnesses link libFuzzer's main (tests/fuzz/CMakeLists.txt).
-  add_compile_options(-O1 -g -fsanitize=fuzzer-no-link,address,undefined
+  # Line tables only (-g1): crash reports keep file and line.
+  add_compile_options(-O1 -g1 -fsanitize=fuzzer-no-link,address,undefined
                       -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()

@@ -13,6 +13,12 @@ set(MACROCAL_SHARED_DATA "${MACROCAL_SHARED_DATA_DEFAULT}" CACHE PATH
 function(macrocal_add_test_exe name labels)
   add_executable(${name} ${ARGN})
   target_compile_options(${name} PRIVATE ${MACROCAL_WARNINGS})
+  # The code under test keeps the build's optimisation; the tests' own code
+  # is compiled at -O1 (core_tests: 1 min 36 s to build against 2 min 0 s
+  # at -O3, and the same 7 s to run).
+  if(CMAKE_BUILD_TYPE STREQUAL "Release")
+    target_compile_options(${name} PRIVATE -O1)
+  endif()
   if(MACROCAL_SANITIZE)
     # UBSan checks the code under test (the libraries and the CLI; inline
     # code from their headers that a test instantiates may keep the test's
