@@ -72,6 +72,11 @@ add_library(HYPRE::HYPRE INTERFACE IMPORTED)
 target_include_directories(HYPRE::HYPRE SYSTEM INTERFACE ${HYPRE_INCLUDE_DIR})
 target_link_libraries(HYPRE::HYPRE INTERFACE ${HYPRE_LIBRARY} MPI::MPI_CXX)
 
+# Ipopt (coinor-libipopt-dev, with MUMPS): the interior-point solver of the
+# auto-calibration's quadratic program. Found through its pkg-config file.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
 add_subdirectory(core)
 add_subdirectory(plugins)
 add_subdirectory(apps)

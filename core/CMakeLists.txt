@@ -7,4 +7,5 @@ target_compile_definitions(macrocal_core PRIVATE MACROCAL_VERSION="${PROJECT_VER
 target_compile_options(macrocal_core PRIVATE ${MACROCAL_WARNINGS})
 target_link_libraries(macrocal_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE Boost::graph SuiteSparse::CHOLMOD HYPRE::HYPRE LAPACK::LAPACK)
+  PRIVATE Boost::graph SuiteSparse::CHOLMOD HYPRE::HYPRE LAPACK::LAPACK
+          PkgConfig::IPOPT)

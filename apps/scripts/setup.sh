@@ -11,6 +11,8 @@ packages=(cmake ninja-build g++ pkg-config
   libcli11-dev nlohmann-json3-dev
   # hypre's BoomerAMG (with Open MPI) for the iterative solver at scale.
   libhypre-dev
+  # Ipopt (with MUMPS) for the auto-calibration's quadratic program.
+  coinor-libipopt-dev
   # The benchmarks' peers and plots (benchmarks/scale.py).
   python3-numpy python3-scipy python3-pandas python3-matplotlib
   # The fuzz harnesses (apps/scripts/fuzz.sh): clang with libFuzzer.

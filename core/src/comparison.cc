@@ -54,7 +54,16 @@ Result<std::vector<MethodComparison>> CompareMethods(
     // network: one ordering instead of one per fold.
     EliminationOrders orders;
     copt.elimination_orders = &orders;
-    Result<CalibrationResult> full = Calibrate(model, obs, copt);
+    // The auto-calibration is scored as it runs in the field: without the
+    // known distances, which only judge its result.
+    const auto fit_input = [method](const PairObservations& o) {
+      PairObservations copy = o;
+      if (method == Method::kAuto) copy.reference.clear();
+      return copy;
+    };
+    Result<CalibrationResult> full =
+        method == Method::kAuto ? Calibrate(model, fit_input(obs), copt)
+                                : Calibrate(model, obs, copt);
     if (!full.ok()) {
       row.ok = false;
       row.message = full.status().message();
@@ -73,7 +82,8 @@ Result<std::vector<MethodComparison>> CompareMethods(
           test[i] = fold[i] == k;
         }
         const PairObservations train_obs = obs.Subset(train);
-        Result<CalibrationResult> fit = Calibrate(model, train_obs, copt);
+        Result<CalibrationResult> fit =
+            Calibrate(model, fit_input(train_obs), copt);
         if (!fit.ok()) {
           ++row.failed_folds;
           continue;

@@ -8,12 +8,13 @@ namespace macrocal {
 
 namespace {
 
-constexpr NameTable<Method, 6> kMethodNames{{{Method::kNone, "none"},
+constexpr NameTable<Method, 7> kMethodNames{{{Method::kNone, "none"},
                                              {Method::kUniform, "uniform"},
                                              {Method::kIterative, "iterative"},
                                              {Method::kMean, "mean"},
                                              {Method::kJoint, "joint"},
-                                             {Method::kReference, "reference"}},
+                                             {Method::kReference, "reference"},
+                                             {Method::kAuto, "auto"}},
                                             "method"};
 constexpr NameTable<GaugePolicy, 2> kGaugeNames{
     {{GaugePolicy::kReference, "reference"},

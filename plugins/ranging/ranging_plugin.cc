@@ -13,6 +13,11 @@ using Type = OptionSpec::Type;
 const std::vector<Method> kPairMethods = {Method::kJoint, Method::kNone,
                                           Method::kUniform, Method::kIterative,
                                           Method::kMean};
+// The time-of-flight model's predictions are distances: it also takes the
+// auto-calibration.
+const std::vector<Method> kTofMethods = {Method::kJoint,   Method::kNone,
+                                         Method::kUniform, Method::kIterative,
+                                         Method::kMean,    Method::kAuto};
 
 OptionSpec Unit() {
   return {"unit", Type::kString,
@@ -308,7 +313,7 @@ Status RegisterRangingPlugin(Registry& registry) {
   tof.summary =
       "time-of-flight ranging: d* = B_T + B_R + (G_T + G_R) d (paper eq. 7)";
   tof.options = TofOptionSpecs();
-  tof.methods = kPairMethods;
+  tof.methods = kTofMethods;
   tof.create_pair_model = &TofModel::Create;
   ModelPlugin full;
   full.name = "tof-full";

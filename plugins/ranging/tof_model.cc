@@ -19,6 +19,18 @@ TofModel::TofModel(TofOptions options) : options_(std::move(options)) {
   // turns longer readings into shorter distances in the usual gauge).
   specs_[kTxGain].plausible_min = 0.0;
   specs_[kRxGain].plausible_min = 0.0;
+  // Auto-calibration: the paper's pull of each gain toward its default, with
+  // weight 1 (σ = 1), and the mean gain of each role held at 1/2 (the scale,
+  // which nothing else sees); and a weak pull of each bias (σ = 100 distance
+  // units), which only settles what symmetric pairs cannot see, each
+  // device's tx_bias + rx_bias, where the triangle inequality leaves it
+  // free.
+  specs_[kTxGain].auto_pull_sigma = 1.0;
+  specs_[kRxGain].auto_pull_sigma = 1.0;
+  specs_[kTxGain].auto_mean_at_default = true;
+  specs_[kRxGain].auto_mean_at_default = true;
+  specs_[kTxBias].auto_pull_sigma = 100.0;
+  specs_[kRxBias].auto_pull_sigma = 100.0;
 }
 
 Result<std::unique_ptr<Model>> TofModel::Create(const nlohmann::json& json) {

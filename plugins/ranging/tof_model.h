@@ -68,6 +68,7 @@ class TofModel : public Model {
   std::vector<double> Calibrate(const PairObservations& observations,
                                 const ParameterValues& values) const override;
   std::string calibrated_unit() const override { return options_.unit; }
+  bool metric_predictions() const override { return true; }
   std::vector<std::string> PlausibilityNotes(
       const PairObservations& observations,
       const ParameterValues& values) const override;

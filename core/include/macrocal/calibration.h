@@ -74,7 +74,20 @@ namespace macrocal {
 
 // kReference is the chained reference method of event models (event_fit.h);
 // the others are the paper's methods for pair models (above).
-enum class Method { kNone, kUniform, kIterative, kMean, kJoint, kReference };
+// kAuto: auto-calibration without known distances (paper §9), for models
+// whose predictions are distances (Model::metric_predictions): the
+// consistency of the two directions of every pair, the triangle inequality
+// on every triangle of observed pairs, and a pull of each parameter toward
+// its default (docs/auto-calibration.md).
+enum class Method {
+  kNone,
+  kUniform,
+  kIterative,
+  kMean,
+  kJoint,
+  kReference,
+  kAuto
+};
 const char* ToString(Method method);
 Result<Method> ParseMethod(std::string_view name);
 std::vector<Method> AllMethods();

@@ -62,6 +62,17 @@ struct ParameterSpec {
   // bound, as implausible (CalibrationResult::implausible). Default: any.
   double plausible_min = -std::numeric_limits<double>::infinity();
   double plausible_max = std::numeric_limits<double>::infinity();
+  // Auto-calibration (Method::kAuto): the standard deviation of the default
+  // pull toward default_value, in the parameter's unit: the term
+  // (θ − default)² / σ² per device joins the program's objective, whose
+  // other terms are squared distances in the calibrated unit. 0: no pull.
+  // A --prior on the parameter replaces it.
+  double auto_pull_sigma = 0;
+  // Auto-calibration without any known distance: hold the parameter's mean
+  // over the devices at default_value. For the parameters that set the
+  // scale of the calibrated value (a gain), which no symmetric pair and no
+  // triangle sees: without it the pulls alone let them collapse toward 0.
+  bool auto_mean_at_default = false;
 };
 
 // The index of the parameter named `name` in `specs`, or -1.
@@ -145,6 +156,10 @@ class Model {
 
   // True when the prediction is not linear in θ (see the header comment).
   virtual bool nonlinear() const { return false; }
+  // True when a row's prediction is its calibrated value and that value is
+  // a distance between its two devices: the same both ways and bound by the
+  // triangle inequality. Auto-calibration (Method::kAuto) needs it.
+  virtual bool metric_predictions() const { return false; }
   // Starting values of a nonlinear model's joint fit, written over `values`
   // (which hold the defaults). The default keeps the defaults.
   virtual Status InitialValues(const PairObservations& /*observations*/,

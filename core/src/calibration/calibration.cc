@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "calibration/auto_calibration.h"
 #include "calibration/plausibility.h"
 #include "calibration/stage_solver.h"
 #include "macrocal/number_format.h"
@@ -86,6 +87,18 @@ Result<CalibrationResult> Calibrate(const Model& model,
   if (Status s = model.Linearize(observations, result.values, &rows); !s.ok()) {
     return s;
   }
+  if (options.method == Method::kAuto) {
+    if (observations.size() == 0) {
+      return InvalidInput("there are no observations to calibrate from");
+    }
+    if (Status s = calibration_internal::CalibrateAuto(model, observations,
+                                                       rows, user, &result);
+        !s.ok()) {
+      return s;
+    }
+    ReportProgress(options.progress, "finishing", 1.0);
+    return result;
+  }
   if (rows.target.empty()) {
     return InvalidArgument(std::string("method '") + ToString(options.method) +
                            "' needs known answers (column '" +
@@ -120,7 +133,9 @@ Result<CalibrationResult> Calibrate(const Model& model,
     case Method::kReference:
       return InvalidArgument(
           "method 'reference' (chained) is for event models; pair models "
-          "take none, uniform, iterative, mean or joint");
+          "take none, uniform, iterative, mean, joint or auto");
+    case Method::kAuto:  // solved above
+      break;
     case Method::kUniform: {
       Stage s;
       s.description = "uniform: one set of parameters shared by all devices";

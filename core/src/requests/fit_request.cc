@@ -40,11 +40,13 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
         "aggregating repeated measurements");
   }
   DatasetOptions read;
-  // Pair models fit to their known answers (so does fault detection); for
-  // event models a truth is for evaluation only.
+  // Pair models fit to their known answers (so does fault detection), except
+  // for the auto-calibration, which uses them when there are; for event
+  // models a truth is for evaluation only.
   read.require_truth =
       model->kind() == ObservationKind::kPairs &&
-      (options.method != Method::kNone || request.exclude_faults.has_value());
+      ((options.method != Method::kNone && options.method != Method::kAuto) ||
+       request.exclude_faults.has_value());
   read.keep_raw_rows = request.keep_input_rows;
   read.progress = request.progress;
   options.progress = request.progress;

@@ -1,0 +1,23 @@
+// Triangles of an undirected graph: every set of three vertices joined
+// pairwise by edges. Auto-calibration constrains the calibrated distances
+// of each one by the triangle inequality.
+#ifndef MACROCAL_TRIANGLES_H_
+#define MACROCAL_TRIANGLES_H_
+
+#include <array>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+namespace macrocal {
+
+// Every triangle once, as vertices a < b < c, sorted. `edges` may hold
+// duplicates and both orientations of an edge; self-loops are ignored.
+// Cost O(Σ_edges min-degree) (forward adjacency, sorted intersections).
+std::vector<std::array<int32_t, 3>> Triangles(
+    int32_t num_vertices,
+    const std::vector<std::pair<int32_t, int32_t>>& edges);
+
+}  // namespace macrocal
+
+#endif  // MACROCAL_TRIANGLES_H_

@@ -1,0 +1,140 @@
+// Auto-calibration (fit --method auto, paper §9) of the time-of-flight
+// model: the quadratic program with every distance known is the joint
+// least-squares fit; without them its optimum satisfies every triangle
+// inequality and reports what symmetric pairs cannot see.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "macrocal/calibration.h"
+#include "macrocal/triangles.h"
+#include "ranging/rssi_model.h"
+#include "ranging/tof_model.h"
+#include "ranging/tof_simulator.h"
+
+namespace macrocal::ranging {
+namespace {
+
+PairObservations Calamari(bool noise_free) {
+  SimulationOptions so;
+  so.noise_free = noise_free;
+  Result<Simulation> sim = SimulateTof(so);
+  EXPECT_TRUE(sim.ok()) << sim.status().message();
+  return SimulationToObservations(*sim);
+}
+
+CalibrationResult Fit(const PairObservations& obs, Method method) {
+  const TofModel model({"cm"});
+  CalibrationOptions o;
+  o.method = method;
+  Result<CalibrationResult> r = Calibrate(model, obs, o);
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  return r.ok() ? std::move(r).value() : CalibrationResult{};
+}
+
+TEST(TofAutoCalibration, WithEveryDistanceKnownItIsTheJointFit) {
+  const PairObservations obs = Calamari(false);
+  const TofModel model({"cm"});
+  const CalibrationResult automatic = Fit(obs, Method::kAuto);
+  const CalibrationResult joint = Fit(obs, Method::kJoint);
+  const std::vector<double> a = model.Calibrate(obs, automatic.values);
+  const std::vector<double> j = model.Calibrate(obs, joint.values);
+  ASSERT_EQ(a.size(), j.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_NEAR(a[i], j[i], 1e-6 * std::abs(j[i])) << "row " << i;
+  }
+  EXPECT_NEAR(automatic.statistics.rms_residual, joint.statistics.rms_residual,
+              1e-9 * joint.statistics.rms_residual);
+  ASSERT_FALSE(automatic.stages.empty());
+  EXPECT_NE(automatic.stages[0].find("joint least-squares"), std::string::npos);
+}
+
+TEST(TofAutoCalibration, WithoutDistancesTheOptimumIsConsistentAndMetric) {
+  PairObservations obs = Calamari(true);
+  obs.reference.clear();  // no truth: the uncontrolled environment
+  const TofModel model({"cm"});
+  const CalibrationResult r = Fit(obs, Method::kAuto);
+  const std::vector<double> d = model.Calibrate(obs, r.values);
+  std::map<std::pair<int32_t, int32_t>, double> directed;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    directed[{obs.source[i], obs.target[i]}] = d[i];
+  }
+  // Noise-free readings: the two directions of every pair can agree
+  // exactly, and the optimum makes them agree far better than the raw
+  // readings do.
+  double raw = 0, calibrated = 0;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    const auto other = directed.find({obs.target[i], obs.source[i]});
+    ASSERT_NE(other, directed.end());
+    calibrated = std::max(calibrated, std::abs(d[i] - other->second));
+    for (int64_t k = 0; k < obs.size(); ++k) {
+      if (obs.source[k] == obs.target[i] && obs.target[k] == obs.source[i]) {
+        raw = std::max(raw, std::abs(obs.value[i] - obs.value[k]));
+      }
+    }
+  }
+  EXPECT_LT(calibrated, 1e-3 * raw) << "raw asymmetry " << raw;
+  // Every triangle inequality holds on the pair means.
+  std::vector<std::pair<int32_t, int32_t>> edges;
+  for (const auto& [pair, value] : directed) edges.push_back(pair);
+  const auto mean = [&](int32_t a, int32_t b) {
+    return 0.5 * (directed.at({a, b}) + directed.at({b, a}));
+  };
+  const auto triangles = Triangles(obs.devices.size(), edges);
+  EXPECT_EQ(triangles.size(), 4960u);
+  for (const auto& [a, b, c] : triangles) {
+    const double ab = mean(a, b), bc = mean(b, c), ac = mean(a, c);
+    EXPECT_GE(ab + bc - ac, -1e-6);
+    EXPECT_GE(ab + ac - bc, -1e-6);
+    EXPECT_GE(ac + bc - ab, -1e-6);
+  }
+  // What symmetric pairs cannot see is named, in parameter terms.
+  bool named = false;
+  for (const std::string& note : r.notes) {
+    named |= note.find("do not see tx_bias + rx_bias on 32 of 32 devices") !=
+             std::string::npos;
+  }
+  EXPECT_TRUE(named);
+  EXPECT_NE(r.stages.at(0).find("14880 constraints"), std::string::npos)
+      << r.stages.at(0);
+}
+
+TEST(TofAutoCalibration, ADeviceInNoPairSeenBothWaysIsUnidentified) {
+  PairObservations all = Calamari(false);
+  all.reference.clear();
+  const int32_t lonely = all.devices.Find("n31");
+  ASSERT_GE(lonely, 0);
+  PairObservations obs;
+  obs.devices = all.devices;
+  for (int64_t i = 0; i < all.size(); ++i) {
+    if (all.target[i] == lonely) continue;  // n31 only ever transmits
+    obs.source.push_back(all.source[i]);
+    obs.target.push_back(all.target[i]);
+    obs.value.push_back(all.value[i]);
+    obs.input_row.push_back(all.input_row[i]);
+  }
+  const CalibrationResult r = Fit(obs, Method::kAuto);
+  for (int s = 0; s < 4; ++s) {
+    EXPECT_EQ(r.values.status(lonely, s), ParameterStatus::kUnidentified);
+    EXPECT_EQ(r.values.status(0, s), ParameterStatus::kEstimated);
+  }
+}
+
+TEST(TofAutoCalibration, ANonMetricModelIsRefused) {
+  // The rssi model predicts received power, not a distance.
+  Result<std::unique_ptr<Model>> rssi =
+      RssiModel::Create(nlohmann::json::object());
+  ASSERT_TRUE(rssi.ok()) << rssi.status().message();
+  CalibrationOptions o;
+  o.method = Method::kAuto;
+  const Result<CalibrationResult> r = Calibrate(**rssi, Calamari(false), o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("predictions are distances"),
+            std::string::npos)
+      << r.status().message();
+}
+
+}  // namespace
+}  // namespace macrocal::ranging
