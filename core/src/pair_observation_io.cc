@@ -1,6 +1,7 @@
 #include "macrocal/pair_observation_io.h"
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -141,7 +142,16 @@ Result<PairObservations> ReadPairObservations(CsvReader& reader,
     ids.line = reader.line();
     obs.value.push_back(v);
     obs.input_row.push_back(r);
-    if (reference >= 0) {
+    if (reference >= 0 && options.allow_missing_reference &&
+        reader.Field(reference).empty()) {
+      obs.reference.push_back(std::numeric_limits<double>::quiet_NaN());
+    } else if (reference >= 0) {
+      if (reader.Field(reference).empty()) {
+        return fail(InvalidInput(
+            reader.Where(reference) + ": " + columns.reference +
+            " is empty (only the auto-calibration, --method auto, takes rows "
+            "without a known value)"));
+      }
       double ref = 0;
       if (Status e = ReadNumber(reader, reference, columns.reference, &ref);
           !e.ok()) {

@@ -5,8 +5,8 @@
 namespace macrocal {
 
 std::vector<std::array<int32_t, 3>> Triangles(
-    int32_t num_vertices,
-    const std::vector<std::pair<int32_t, int32_t>>& edges) {
+    int32_t num_vertices, const std::vector<std::pair<int32_t, int32_t>>& edges,
+    int64_t limit) {
   // Forward adjacency: each edge stored once, at its smaller vertex.
   std::vector<std::vector<int32_t>> higher(static_cast<size_t>(num_vertices));
   for (auto [a, b] : edges) {
@@ -34,6 +34,7 @@ std::vector<std::array<int32_t, 3>> Triangles(
           ++y;
         } else {
           out.push_back({a, b, *x});
+          if (static_cast<int64_t>(out.size()) > limit) return out;
           ++x;
           ++y;
         }

@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include "macrocal/csv_table.h"
@@ -100,6 +101,25 @@ TEST(ReadPairObservations, RequireReference) {
       "transmitter,receiver,measured,truth\na,b,1,1\n", Ranging(), options);
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_TRUE(r->has_reference());
+}
+
+TEST(ReadPairObservations, AnEmptyReferenceIsAnErrorUnlessAllowed) {
+  const std::string text =
+      "transmitter,receiver,measured,truth\na,b,1,2\nb,a,1,\n";
+  EXPECT_THAT(Error(text),
+              AllOf(HasSubstr("name.csv:3:4"), HasSubstr("truth is empty"),
+                    HasSubstr("--method auto")));
+  PairReadOptions options;
+  options.allow_missing_reference = true;
+  Result<PairObservations> r = Read(text, Ranging(), options);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_EQ(r->reference.size(), 2u);
+  EXPECT_EQ(r->reference[0], 2.0);
+  EXPECT_TRUE(std::isnan(r->reference[1]));
+  // A field that is not empty is still checked.
+  EXPECT_THAT(Error("transmitter,receiver,measured,truth\na,b,1,x\n", Ranging(),
+                    options),
+              HasSubstr("name.csv:2:4"));
 }
 
 TEST(ReadPairObservations, DevicesAreInternedInFirstSeenOrder) {

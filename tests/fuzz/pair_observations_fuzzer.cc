@@ -45,6 +45,7 @@ void FuzzPairObservations(std::string_view data) {
   PairReadOptions options;
   options.require_reference = (pick & 0x40) != 0;
   options.allow_empty = (pick & 0x80) != 0;
+  options.allow_missing_reference = (pick & 0x20) != 0;
 
   const std::string name = "pairs.csv";
   Result<CsvTable> table = CsvTable::Parse(std::string(data), name);
@@ -91,7 +92,12 @@ void FuzzPairObservations(std::string_view data) {
                at + ": value " + std::to_string(obs.value[i]));
     Result<double> field = ParseFiniteDouble(t.Field(i, c_value), "", "");
     FUZZ_CHECK(field.ok() && *field == obs.value[i], at + ": value differs");
-    if (obs.has_reference()) {
+    if (obs.has_reference() && std::isnan(obs.reference[i])) {
+      FUZZ_CHECK(options.allow_missing_reference &&
+                     t.Field(i, c_reference).empty(),
+                 at + ": a missing reference read from '" +
+                     std::string(t.Field(i, c_reference)) + "'");
+    } else if (obs.has_reference()) {
       const double ref = obs.reference[i];
       FUZZ_CHECK(
           std::isfinite(ref) && std::abs(ref) <= kMaxObservationMagnitude,

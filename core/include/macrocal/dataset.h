@@ -21,6 +21,9 @@ namespace macrocal {
 struct DatasetOptions {
   bool require_truth = false;  // the known-answer column must be there
   bool ignore_truth = false;   // do not read it (nor weights): apply
+  // Pair models: an empty truth field means "not known" (NaN), for the
+  // auto-calibration; otherwise it is an error.
+  bool allow_missing_truth = false;
   // Keep every row's raw text (InputRows::RawRow): outputs that carry the
   // input columns through (apply, fit residuals).
   bool keep_raw_rows = false;

@@ -21,6 +21,9 @@ namespace macrocal {
 struct PairReadOptions {
   bool require_reference = false;  // fail when the reference column is absent
   bool allow_empty = false;        // accept a table with no rows
+  // An empty reference field is read as NaN (not known) instead of being an
+  // error: the auto-calibration takes a known distance on some rows only.
+  bool allow_missing_reference = false;
 };
 
 // Reads the records `reader` has left (all of them, when it was just

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -13,10 +14,12 @@ namespace macrocal {
 
 // Every triangle once, as vertices a < b < c, sorted. `edges` may hold
 // duplicates and both orientations of an edge; self-loops are ignored.
-// Cost O(Σ_edges min-degree) (forward adjacency, sorted intersections).
+// Stops after limit + 1 triangles (so that a caller with a limit learns it
+// is exceeded without listing them all). Cost O(Σ_edges min-degree)
+// (forward adjacency, sorted intersections).
 std::vector<std::array<int32_t, 3>> Triangles(
-    int32_t num_vertices,
-    const std::vector<std::pair<int32_t, int32_t>>& edges);
+    int32_t num_vertices, const std::vector<std::pair<int32_t, int32_t>>& edges,
+    int64_t limit = std::numeric_limits<int64_t>::max() - 1);
 
 }  // namespace macrocal
 

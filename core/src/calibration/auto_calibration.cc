@@ -1,6 +1,5 @@
 #include "calibration/auto_calibration.h"
 
-#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -11,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "calibration/auto_program.h"
 #include "macrocal/number_format.h"
 #include "macrocal/triangles.h"
 #include "solver/quadratic_program.h"
@@ -24,104 +24,6 @@ using solver_internal::SparseLinearRows;
 // More constraints than this make the program too large for one Ipopt
 // solve on one machine (each has up to 3 × 2 × terms entries).
 constexpr int64_t kMaxConstraints = 5'000'000;
-// A device-local direction whose curvature in the data terms is below this
-// share of the device's largest is reported as one the data do not see.
-constexpr double kInvisible = 1e-3;
-
-// A linear form Σ x_u · coefficient + constant over the program's unknowns.
-struct Form {
-  std::vector<std::pair<int32_t, double>> terms;
-  double constant = 0;
-
-  void Add(const Form& other, double factor) {
-    for (const auto& [u, c] : other.terms) terms.emplace_back(u, factor * c);
-    constant += factor * other.constant;
-  }
-  // Merges repeated unknowns and drops zero coefficients.
-  void Normalise() {
-    std::sort(terms.begin(), terms.end());
-    size_t out = 0;
-    for (size_t i = 0; i < terms.size();) {
-      double c = 0;
-      const int32_t u = terms[i].first;
-      for (; i < terms.size() && terms[i].first == u; ++i) c += terms[i].second;
-      if (c != 0) terms[out++] = {u, c};
-    }
-    terms.resize(out);
-  }
-};
-
-// Unknowns of the program: one per free (device, slot) key, with the
-// model's tied and shared slots joined; −1 for keys held at their value.
-struct Unknowns {
-  std::vector<int32_t> of_key;
-  int32_t count = 0;
-};
-
-Unknowns MapUnknowns(const Model& model, const UserConstraints& user,
-                     int32_t num_devices) {
-  const int slots = static_cast<int>(model.parameters().size());
-  const ParameterConstraints pc = model.constraints();
-  std::vector<int> tie(slots);
-  std::iota(tie.begin(), tie.end(), 0);
-  for (const auto& group : pc.tied_slots) {
-    for (int s : group) tie[s] = group[0];
-  }
-  std::vector<uint8_t> fixed(slots, 0), shared(slots, 0);
-  for (int s : pc.fixed_slots) fixed[s] = 1;
-  for (int s : pc.shared_slots) shared[tie[s]] = 1;
-  Unknowns u;
-  u.of_key.assign(static_cast<size_t>(num_devices) * slots, -1);
-  std::vector<int32_t> shared_unknown(slots, -1);
-  for (int32_t d = 0; d < num_devices; ++d) {
-    const size_t base = static_cast<size_t>(d) * slots;
-    // A tied group with a held or fixed member is held as a whole.
-    std::vector<uint8_t> held(slots, 0);
-    for (int s = 0; s < slots; ++s) {
-      if (fixed[s] || (!user.held.empty() && user.held[base + s])) {
-        held[tie[s]] = 1;
-      }
-    }
-    for (int s = 0; s < slots; ++s) {
-      const int r = tie[s];
-      if (held[r]) continue;
-      if (shared[r]) {
-        if (shared_unknown[r] < 0) shared_unknown[r] = u.count++;
-        u.of_key[base + s] = shared_unknown[r];
-      } else if (r == s) {
-        u.of_key[base + s] = u.count++;
-      }
-    }
-    for (int s = 0; s < slots; ++s) {
-      if (tie[s] != s && !held[tie[s]] && !shared[tie[s]]) {
-        u.of_key[base + s] = u.of_key[base + tie[s]];
-      }
-    }
-  }
-  return u;
-}
-
-// "tx_bias + rx_bias", "tx_gain − 0.98·rx_gain": a direction over the
-// slots of one device, its largest coefficient scaled to 1.
-std::string DescribeDirection(const std::vector<ParameterSpec>& specs,
-                              const std::vector<int>& slots,
-                              const Eigen::VectorXd& v) {
-  const double largest = v.cwiseAbs().maxCoeff();
-  std::string out;
-  double sign = 0;
-  for (int i = 0; i < v.size() && sign == 0; ++i) {
-    if (std::abs(v[i]) > 0.05 * largest) sign = v[i] > 0 ? 1 : -1;
-  }
-  for (int i = 0; i < v.size(); ++i) {
-    const double c = sign * v[i] / largest;
-    if (std::abs(c) < 0.05) continue;
-    const double rounded = std::round(std::abs(c) * 100) / 100;
-    out += out.empty() ? (c < 0 ? "−" : "") : (c < 0 ? " − " : " + ");
-    if (rounded != 1) out += FormatSignificant(rounded, 2) + "·";
-    out += specs[slots[i]].name;
-  }
-  return out;
-}
 
 }  // namespace
 
@@ -162,18 +64,48 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
     }
   };
 
-  // Directed pairs: the weighted mean of their rows' forms.
+  // Rows with a known distance, and the known distance of each pair (the
+  // weighted mean of its known rows, either direction).
+  std::vector<uint8_t> known(obs.size(), 0);
+  int64_t known_rows = 0;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    known[i] = truth && !std::isnan(rows.target[i]);
+    known_rows += known[i];
+  }
+  const bool all_known = known_rows == obs.size();
+  const bool any_known = known_rows > 0;
+  const auto pair_key = [](int32_t a, int32_t b) {
+    return (static_cast<uint64_t>(a) << 32) | static_cast<uint32_t>(b);
+  };
+  std::unordered_map<uint64_t, std::pair<double, double>> known_sum;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    if (!known[i]) continue;
+    const int32_t a = std::min(obs.source[i], obs.target[i]);
+    const int32_t b = std::max(obs.source[i], obs.target[i]);
+    auto& [sum, weight] = known_sum[pair_key(a, b)];
+    sum += obs.weight_of(i) * rows.target[i];
+    weight += obs.weight_of(i);
+  }
+  // NaN when the pair {a, b} has no known distance.
+  const auto known_distance = [&](int32_t a, int32_t b) {
+    const auto it = known_sum.find(pair_key(std::min(a, b), std::max(a, b)));
+    return it == known_sum.end() ? std::numeric_limits<double>::quiet_NaN()
+                                 : it->second.first / it->second.second;
+  };
+
+  // Directed pairs: the weighted mean of the forms of their rows without a
+  // known distance.
   std::unordered_map<uint64_t, int32_t> pair_index;
   std::vector<std::pair<int32_t, int32_t>> pair_devices;
   std::vector<Form> pair_form;
   std::vector<double> pair_weight;
-  std::vector<int32_t> row_pair(obs.size());
+  std::vector<int32_t> row_pair(obs.size(), -1);
   Form f;
   for (int64_t i = 0; i < obs.size(); ++i) {
-    const uint64_t key = (static_cast<uint64_t>(obs.source[i]) << 32) |
-                         static_cast<uint32_t>(obs.target[i]);
+    if (known[i]) continue;
     auto [it, inserted] =
-        pair_index.emplace(key, static_cast<int32_t>(pair_form.size()));
+        pair_index.emplace(pair_key(obs.source[i], obs.target[i]),
+                           static_cast<int32_t>(pair_form.size()));
     if (inserted) {
       pair_devices.emplace_back(obs.source[i], obs.target[i]);
       pair_form.emplace_back();
@@ -187,8 +119,7 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
   }
   const auto reverse_of = [&](int32_t p) {
     const auto [a, b] = pair_devices[p];
-    const auto it = pair_index.find((static_cast<uint64_t>(b) << 32) |
-                                    static_cast<uint32_t>(a));
+    const auto it = pair_index.find(pair_key(b, a));
     return it == pair_index.end() ? -1 : it->second;
   };
   for (size_t p = 0; p < pair_form.size(); ++p) {
@@ -198,28 +129,41 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
     pf.Normalise();
   }
 
-  // The objective: known distances row by row, or the consistency of the
-  // two directions of every pair seen both ways.
+  // The objective: each known distance row by row; each direction without
+  // one against its pair's known distance (the known distance replaces the
+  // estimate, §9), or else against the other direction.
   QuadraticProgram program;
   program.num_columns = n;
-  int64_t symmetric_pairs = 0;
-  if (truth) {
-    for (int64_t i = 0; i < obs.size(); ++i) {
-      row_form(i, &f);
-      f.Normalise();
-      program.objective.Add(f.terms, rows.target[i] - f.constant,
-                            obs.weight_of(i));
+  int64_t symmetric_pairs = 0, against_known = 0;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    if (!known[i]) continue;
+    row_form(i, &f);
+    f.Normalise();
+    program.objective.Add(f.terms, rows.target[i] - f.constant,
+                          obs.weight_of(i));
+  }
+  for (size_t p = 0; p < pair_form.size(); ++p) {
+    const auto [a, b] = pair_devices[p];
+    const double k = known_distance(a, b);
+    if (!std::isnan(k)) {
+      program.objective.Add(pair_form[p].terms, k - pair_form[p].constant);
+      ++against_known;
+      continue;
     }
-  } else {
-    for (size_t p = 0; p < pair_form.size(); ++p) {
-      const int32_t q = reverse_of(static_cast<int32_t>(p));
-      if (q < 0 || pair_devices[p].first > pair_devices[p].second) continue;
-      Form diff = pair_form[p];
-      diff.Add(pair_form[q], -1);
-      diff.Normalise();
-      program.objective.Add(diff.terms, -diff.constant);
-      ++symmetric_pairs;
-    }
+    const int32_t q = reverse_of(static_cast<int32_t>(p));
+    if (q < 0 || a > b) continue;
+    Form diff = pair_form[p];
+    diff.Add(pair_form[q], -1);
+    diff.Normalise();
+    program.objective.Add(diff.terms, -diff.constant);
+    ++symmetric_pairs;
+  }
+
+  // Devices with a row without a known distance get the model's pulls.
+  std::vector<uint8_t> pulled(num_devices, 0);
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    if (known[i]) continue;
+    pulled[obs.source[i]] = pulled[obs.target[i]] = 1;
   }
 
   // Pulls toward the defaults (or the user's priors), and the data terms'
@@ -248,7 +192,7 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
       if (!user.prior_mean.empty() && !std::isnan(user.prior_mean[key])) {
         weight = user.prior_weight[key];
         mean = user.prior_mean[key];
-      } else if (!truth && specs[s].auto_pull_sigma > 0) {
+      } else if (pulled[d] && specs[s].auto_pull_sigma > 0) {
         weight = 1 / (specs[s].auto_pull_sigma * specs[s].auto_pull_sigma);
       }
       program.pull_weight[u] += weight;
@@ -273,6 +217,20 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
     program.pull_mean[u] = pulled_sum[u] / program.pull_weight[u];
   }
 
+  // Unknowns in no data term are no part of the program: they are held at
+  // their start in the constraints below and reported unidentified.
+  const auto freeze = [&](Form* form) {
+    size_t out = 0;
+    for (const auto& t : form->terms) {
+      if (curvature[t.first] > 0) {
+        form->terms[out++] = t;
+      } else {
+        form->constant += t.second * program.start[t.first];
+      }
+    }
+    form->terms.resize(out);
+  };
+
   // Without any known distance, nothing sees the network's scale:
   // multiplying every parameter by λ multiplies every consistency term by
   // λ², so the pulls alone would let the gains collapse toward 0 (every
@@ -281,72 +239,87 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
   // default instead: on average the devices are as uncalibrated ones read.
   // A --prior on the parameter replaces this.
   std::vector<std::string> held_means;
-  if (!truth) {
+  if (!any_known) {
     const ParameterConstraints pc = model.constraints();
     std::vector<uint8_t> representative(slots, 1);
     for (const auto& group : pc.tied_slots) {
       for (size_t g = 1; g < group.size(); ++g) representative[group[g]] = 0;
     }
-    std::vector<uint8_t> user_prior(slots, 0);
-    if (!user.prior_mean.empty()) {
-      for (int32_t d = 0; d < num_devices; ++d) {
-        for (int s = 0; s < slots; ++s) {
-          user_prior[s] |=
-              !std::isnan(user.prior_mean[static_cast<size_t>(d) * slots + s]);
+    std::vector<int> tie(slots);
+    std::iota(tie.begin(), tie.end(), 0);
+    for (const auto& group : pc.tied_slots) {
+      for (int g : group) tie[g] = group[0];
+    }
+    // A device with a prior on the slot (or a slot tied to it) is left out
+    // of the mean: its prior says where its value lies.
+    const auto has_prior = [&](int32_t d, int s) {
+      if (user.prior_mean.empty()) return false;
+      for (int t = 0; t < slots; ++t) {
+        if (tie[t] == tie[s] &&
+            !std::isnan(user.prior_mean[static_cast<size_t>(d) * slots + t])) {
+          return true;
         }
       }
-    }
+      return false;
+    };
     for (int s = 0; s < slots; ++s) {
-      if (!representative[s] || user_prior[s] ||
-          !specs[s].auto_mean_at_default) {
-        continue;
-      }
+      if (!representative[s] || !specs[s].auto_mean_at_default) continue;
       Form mean;
       for (int32_t d = 0; d < num_devices; ++d) {
         const int32_t u = unknowns.of_key[static_cast<size_t>(d) * slots + s];
-        if (u >= 0) {
-          mean.terms.emplace_back(u, 1.0);
-        } else {
-          mean.constant += values.value(d, s);
-        }
+        if (has_prior(d, s) || u < 0 || curvature[u] <= 0) continue;
+        mean.terms.emplace_back(u, 1.0);
       }
       mean.Normalise();
       if (mean.terms.empty()) continue;
-      program.equalities.Add(
-          mean.terms, num_devices * specs[s].default_value - mean.constant);
+      // Σ over the devices in it (a shared unknown counts once per device).
+      double devices_in_mean = 0;
+      for (const auto& t : mean.terms) devices_in_mean += t.second;
+      program.equalities.Add(mean.terms,
+                             devices_in_mean * specs[s].default_value);
       held_means.push_back(specs[s].name + " = " +
                            FormatShortest(specs[s].default_value));
     }
   }
 
-  // The triangle inequality on the calibrated distances of unknown pairs.
+  // The triangle inequality on the calibrated distances D of the pairs: the
+  // known distance, or the mean of the directions without one.
   std::map<std::pair<int32_t, int32_t>, Form> distance;
   std::vector<std::pair<int32_t, int32_t>> edges;
-  if (!truth) {
-    for (size_t p = 0; p < pair_form.size(); ++p) {
-      auto [x, y] = pair_devices[p];
-      const int32_t q = reverse_of(static_cast<int32_t>(p));
-      if (q >= 0 && x > y) continue;
-      Form dist = pair_form[p];
-      if (q >= 0) {
-        dist.Add(pair_form[q], 1);
-        for (auto& t : dist.terms) t.second /= 2;
-        dist.constant /= 2;
-        dist.Normalise();
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    edges.emplace_back(std::min(obs.source[i], obs.target[i]),
+                       std::max(obs.source[i], obs.target[i]));
+  }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  for (const auto& [x, y] : edges) {
+    Form dist;
+    const double k = known_distance(x, y);
+    if (!std::isnan(k)) {
+      dist.constant = k;
+    } else {
+      int count = 0;
+      for (const uint64_t key : {pair_key(x, y), pair_key(y, x)}) {
+        const auto it = pair_index.find(key);
+        if (it == pair_index.end()) continue;
+        dist.Add(pair_form[it->second], 1);
+        ++count;
       }
-      if (x > y) std::swap(x, y);
-      distance[{x, y}] = std::move(dist);
-      edges.emplace_back(x, y);
+      for (auto& t : dist.terms) t.second /= count;
+      dist.constant /= count;
+      dist.Normalise();
+      freeze(&dist);
     }
+    distance[{x, y}] = std::move(dist);
   }
   const std::vector<std::array<int32_t, 3>> triangles =
-      Triangles(num_devices, edges);
+      Triangles(num_devices, edges, kMaxConstraints / 3);
   if (static_cast<int64_t>(triangles.size()) * 3 > kMaxConstraints) {
     return InvalidArgument(
-        "method 'auto': the " + std::to_string(triangles.size()) +
-        " triangles of observed pairs make " +
-        std::to_string(triangles.size() * 3) +
-        " triangle constraints, more than one quadratic program here takes (" +
+        "method 'auto': the observed pairs form more than " +
+        std::to_string(kMaxConstraints / 3) +
+        " triangles, more triangle constraints than one quadratic program "
+        "here takes (" +
         std::to_string(kMaxConstraints) +
         "); calibrate a part of the network, or give known distances");
   }
@@ -357,6 +330,7 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
       Form c;
       for (int e = 0; e < 3; ++e) c.Add(*side[e], e == longest ? -1 : 1);
       c.Normalise();
+      if (c.terms.empty()) continue;  // three known distances: no unknown
       program.constraints.Add(c.terms, -c.constant);
     }
   }
@@ -368,6 +342,7 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
   // Values; devices no data term touches keep their defaults, unidentified.
   std::vector<uint8_t> seen(n, 0);
   for (int32_t u = 0; u < n; ++u) seen[u] = curvature[u] > 0;
+  int64_t unseen_parameters = 0;  // of devices in some data term
   int64_t unseen_devices = 0;
   std::vector<std::string> unseen_ids;
   for (int32_t d = 0; d < num_devices; ++d) {
@@ -385,8 +360,9 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
     for (int s = 0; s < slots; ++s) {
       const int32_t u = unknowns.of_key[static_cast<size_t>(d) * slots + s];
       if (u < 0) continue;
-      if (any && all_unseen) {
+      if (!seen[u]) {
         values.set_status(d, s, ParameterStatus::kUnidentified);
+        unseen_parameters += !(any && all_unseen);
       } else {
         values.value(d, s) = solved->x[u];
         values.set_status(d, s, ParameterStatus::kEstimated);
@@ -394,69 +370,20 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
     }
   }
 
-  // What the data terms cannot see, device by device: the null space of the
-  // device's own block of the data curvature (a direction on one device's
-  // parameters changes no data term iff its curvature there is zero).
+  // What the data terms cannot see, device by device.
   std::map<std::string, int64_t> invisible;
-  if (!truth) {
-    std::vector<int32_t> device_of(n, -1);
-    std::vector<int> position(n, -1);
-    std::vector<std::vector<int>> device_slots(num_devices);
-    for (int32_t d = 0; d < num_devices; ++d) {
-      for (int s = 0; s < slots; ++s) {
-        const int32_t u = unknowns.of_key[static_cast<size_t>(d) * slots + s];
-        if (u < 0 || device_of[u] >= 0) continue;
-        device_of[u] = d;  // a shared unknown belongs to its first device
-        position[u] = static_cast<int>(device_slots[d].size());
-        device_slots[d].push_back(s);
-      }
-    }
-    std::vector<Eigen::MatrixXd> block(num_devices);
-    for (int32_t d = 0; d < num_devices; ++d) {
-      const int m = static_cast<int>(device_slots[d].size());
-      block[d] = Eigen::MatrixXd::Zero(m, m);
-    }
-    for (int64_t r = 0; r < a.size(); ++r) {
-      const double w = a.weight.empty() ? 1.0 : a.weight[r];
-      for (int64_t e = a.start[r]; e < a.start[r + 1]; ++e) {
-        for (int64_t g = a.start[r]; g < a.start[r + 1]; ++g) {
-          const int32_t u = a.column[e], v = a.column[g];
-          if (device_of[u] != device_of[v] || device_of[u] < 0) continue;
-          block[device_of[u]](position[u], position[v]) +=
-              w * a.value[e] * a.value[g];
-        }
-      }
-    }
-    for (int32_t d = 0; d < num_devices; ++d) {
-      const Eigen::MatrixXd& h = block[d];
-      if (h.size() == 0 || h.diagonal().maxCoeff() <= 0) continue;
-      // Unit-free: scaled to unit diagonal where the diagonal is nonzero.
-      Eigen::VectorXd scale = h.diagonal().cwiseSqrt();
-      for (int i = 0; i < scale.size(); ++i) {
-        if (scale[i] <= 0) scale[i] = 1;
-      }
-      const Eigen::MatrixXd hs = scale.cwiseInverse().asDiagonal() * h *
-                                 scale.cwiseInverse().asDiagonal();
-      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(hs);
-      const double top = eig.eigenvalues().maxCoeff();
-      for (int i = 0; i < eig.eigenvalues().size(); ++i) {
-        if (eig.eigenvalues()[i] > kInvisible * top) continue;
-        const Eigen::VectorXd v =
-            scale.cwiseInverse().asDiagonal() * eig.eigenvectors().col(i);
-        ++invisible[DescribeDirection(specs, device_slots[d], v)];
-      }
-    }
-  }
+  if (!all_known)
+    invisible = InvisibleDirections(specs, unknowns, num_devices, a);
 
-  // Residuals: against the known distances, or each row's calibrated
-  // distance against the mean of the other direction's.
-  if (truth) {
+  // Residuals: each row's calibrated distance against its known distance,
+  // its pair's, or the mean of the other direction's.
+  if (all_known) {
     FinishResiduals(obs, rows, result);
   } else {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     result->residual.assign(obs.size(), nan);
     result->robust_weight.assign(obs.size(), nan);
-    std::vector<double> x = solved->x;
+    const std::vector<double>& x = solved->x;
     const auto evaluate = [&](const Form& form) {
       double s = form.constant;
       for (const auto& [u, c] : form.terms) s += c * x[u];
@@ -465,10 +392,19 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
     double sum = 0;
     int64_t count = 0;
     for (int64_t i = 0; i < obs.size(); ++i) {
-      const int32_t q = reverse_of(row_pair[i]);
-      if (q < 0) continue;
+      double against = nan;
+      if (known[i]) {
+        against = rows.target[i];
+      } else if (const double k = known_distance(obs.source[i], obs.target[i]);
+                 !std::isnan(k)) {
+        against = k;
+      } else if (const int32_t q = reverse_of(row_pair[i]); q >= 0) {
+        against = evaluate(pair_form[q]);
+      } else {
+        continue;
+      }
       row_form(i, &f);
-      const double r = evaluate(f) - evaluate(pair_form[q]);
+      const double r = evaluate(f) - against;
       result->residual[i] = r;
       result->robust_weight[i] = 1;
       sum += r * r;
@@ -490,18 +426,29 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
                " constraints in the last working set), " + solved->status;
   st.backend_reason =
       "auto-calibration: a quadratic program with inequality constraints";
-  st.termination = Termination::kConverged;
+  st.termination = solved->status == "optimal" ? Termination::kConverged
+                                               : Termination::kIterationLimit;
+  if (st.termination != Termination::kConverged) {
+    result->notes.push_back("auto: Ipopt stopped at a point that is " +
+                            solved->status +
+                            "; the values are its last iterate");
+  }
   result->uncertainty.skipped_because =
       "auto-calibration computes no standard errors (the triangle "
       "constraints make the estimate a constrained optimum)";
 
   const std::string unit = model.calibrated_unit();
   std::string stage = "auto: ";
-  if (truth) {
+  if (all_known) {
     stage +=
         "a known distance on every row: the program is the joint "
         "least-squares fit (no pull, no triangle constraint)";
   } else {
+    if (any_known) {
+      stage += std::to_string(known_rows) + " rows with a known distance, " +
+               std::to_string(against_known) +
+               " directions without one against their pair's, ";
+    }
     stage += "consistency of " + std::to_string(symmetric_pairs) +
              " pairs seen both ways, the triangle inequality on " +
              std::to_string(triangles.size()) +
@@ -512,7 +459,7 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
              "its default";
   }
   result->stages.push_back(stage);
-  if (!truth) {
+  if (!all_known) {
     std::string pulls;
     for (const ParameterSpec& s : specs) {
       if (s.auto_pull_sigma <= 0) continue;
@@ -556,6 +503,13 @@ Status CalibrateAuto(const Model& model, const PairObservations& obs,
           "optimum is " +
           FormatSignificant(solved->worst_violation, 3) + " " + unit);
     }
+  }
+  if (unseen_parameters > 0) {
+    result->notes.push_back(
+        "auto: " + std::to_string(unseen_parameters) +
+        " parameters of devices in the data are in no data term (a device "
+        "seen in one role only, or only in pairs seen one way): they are "
+        "unidentified");
   }
   if (unseen_devices > 0) {
     std::string ids;

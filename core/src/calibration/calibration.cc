@@ -91,12 +91,28 @@ Result<CalibrationResult> Calibrate(const Model& model,
     if (observations.size() == 0) {
       return InvalidInput("there are no observations to calibrate from");
     }
+    if (options.loss != Loss::kSquared) {
+      return InvalidArgument(
+          "method 'auto' solves a quadratic program: it takes no robust loss "
+          "(--loss squared)");
+    }
+    if (options.gauge != GaugePolicy::kSumToZero ||
+        !options.reference.empty()) {
+      result.notes.push_back(
+          "auto: the gauge options are not used: the pulls toward the "
+          "defaults fix every direction the data cannot see");
+    }
     if (Status s = calibration_internal::CalibrateAuto(model, observations,
                                                        rows, user, &result);
         !s.ok()) {
       return s;
     }
     ReportProgress(options.progress, "finishing", 1.0);
+    if (Status s = CheckFiniteResult(model, observations, result); !s.ok()) {
+      return s;
+    }
+    calibration_internal::CheckPlausibleValues(model, observations, &result);
+    AddPlausibilityNotes(model, observations, &result);
     return result;
   }
   if (rows.target.empty()) {

@@ -28,6 +28,7 @@ Result<Dataset> DatasetFromReader(const ModelInstance& model, CsvReader& reader,
     }
     PairReadOptions read;
     read.require_reference = options.require_truth && !options.ignore_truth;
+    read.allow_missing_reference = options.allow_missing_truth;
     Result<PairObservations> pairs =
         ReadPairObservations(reader, columns, read);
     if (!pairs.ok()) return pairs.status();

@@ -47,6 +47,7 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
       model->kind() == ObservationKind::kPairs &&
       ((options.method != Method::kNone && options.method != Method::kAuto) ||
        request.exclude_faults.has_value());
+  read.allow_missing_truth = options.method == Method::kAuto;
   read.keep_raw_rows = request.keep_input_rows;
   read.progress = request.progress;
   options.progress = request.progress;

@@ -56,8 +56,9 @@ const char* StatusText(Ipopt::SolverReturn status) {
 class QuadraticNlp : public Ipopt::TNLP {
  public:
   // `inequalities`: the working set of the inequalities (a subset).
-  QuadraticNlp(const QuadraticProgram& p, const SparseLinearRows& inequalities)
-      : p_(p), c_(inequalities) {
+  QuadraticNlp(const QuadraticProgram& p, const SparseLinearRows& inequalities,
+               const std::vector<double>& start)
+      : p_(p), c_(inequalities), start_(start) {
     const int32_t n = p.num_columns;
     const SparseLinearRows& a = p.objective;
     using Triplet = Eigen::Triplet<double, int64_t>;
@@ -123,7 +124,7 @@ class QuadraticNlp : public Ipopt::TNLP {
   bool get_starting_point(Index n, bool init_x, Number* x, bool /*init_z*/,
                           Number* /*z_l*/, Number* /*z_u*/, Index /*m*/,
                           bool /*init_lambda*/, Number* /*lambda*/) override {
-    if (init_x) std::copy(p_.start.begin(), p_.start.begin() + n, x);
+    if (init_x) std::copy(start_.begin(), start_.begin() + n, x);
     return true;
   }
 
@@ -234,6 +235,7 @@ class QuadraticNlp : public Ipopt::TNLP {
 
   const QuadraticProgram& p_;
   const SparseLinearRows& c_;
+  const std::vector<double>& start_;
   std::vector<Index> h_row_, h_col_;
   std::vector<double> h_value_;
   Ipopt::SolverReturn status_ = Ipopt::INTERNAL_ERROR;
@@ -251,9 +253,7 @@ Result<QuadraticProgramSolution> SolveOnce(const QuadraticProgram& program,
                                            const std::vector<double>& start,
                                            double tolerance,
                                            int max_iterations) {
-  QuadraticProgram started = program;
-  started.start = start;
-  Ipopt::SmartPtr<QuadraticNlp> nlp = new QuadraticNlp(started, working);
+  Ipopt::SmartPtr<QuadraticNlp> nlp = new QuadraticNlp(program, working, start);
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   app->Options()->SetStringValue("sb", "yes");  // no banner on stdout
   app->Options()->SetIntegerValue("print_level", 0);

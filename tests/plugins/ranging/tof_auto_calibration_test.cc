@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "macrocal/calibration.h"
@@ -23,6 +24,21 @@ PairObservations Calamari(bool noise_free) {
   Result<Simulation> sim = SimulateTof(so);
   EXPECT_TRUE(sim.ok()) << sim.status().message();
   return SimulationToObservations(*sim);
+}
+
+// The mean of `slot` over the devices whose status there is kEstimated,
+// leaving out `skip` (−1: none).
+double MeanEstimated(const CalibrationResult& r, int slot, int32_t skip = -1) {
+  double sum = 0;
+  int count = 0;
+  for (int32_t d = 0; d < r.values.num_devices(); ++d) {
+    if (d == skip || r.values.status(d, slot) != ParameterStatus::kEstimated) {
+      continue;
+    }
+    sum += r.values.value(d, slot);
+    ++count;
+  }
+  return count > 0 ? sum / count : std::numeric_limits<double>::quiet_NaN();
 }
 
 CalibrationResult Fit(const PairObservations& obs, Method method) {
@@ -101,6 +117,40 @@ TEST(TofAutoCalibration, WithoutDistancesTheOptimumIsConsistentAndMetric) {
       << r.stages.at(0);
 }
 
+TEST(TofAutoCalibration, KnownDistancesOnAFewDevicesFixWhatPairsCannotSee) {
+  // Noise-free readings, the distances known only on the rows of 4 of the
+  // 32 devices (236 of 992 rows): what consistency cannot see (each
+  // device's tx_bias + rx_bias, the scale) is fixed through them, and every
+  // calibrated distance is the truth.
+  PairObservations obs = Calamari(true);
+  const std::vector<double> truth = obs.reference;
+  int64_t known = 0;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    const bool anchor = obs.source[i] < 4 || obs.target[i] < 4;
+    if (!anchor) obs.reference[i] = std::numeric_limits<double>::quiet_NaN();
+    known += anchor;
+  }
+  ASSERT_EQ(known, 236);
+  const TofModel model({"cm"});
+  const CalibrationResult r = Fit(obs, Method::kAuto);
+  const std::vector<double> d = model.Calibrate(obs, r.values);
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    EXPECT_NEAR(d[i], truth[i], 1e-4 * truth[i]) << "row " << i;
+  }
+  EXPECT_NE(r.stages.at(0).find("236 rows with a known distance"),
+            std::string::npos)
+      << r.stages.at(0);
+  // Without the known distances it is not recovered.
+  obs.reference.clear();
+  const std::vector<double> blind =
+      model.Calibrate(obs, Fit(obs, Method::kAuto).values);
+  double worst = 0;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    worst = std::max(worst, std::abs(blind[i] - truth[i]) / truth[i]);
+  }
+  EXPECT_GT(worst, 0.05);
+}
+
 TEST(TofAutoCalibration, ADeviceInNoPairSeenBothWaysIsUnidentified) {
   PairObservations all = Calamari(false);
   all.reference.clear();
@@ -120,6 +170,60 @@ TEST(TofAutoCalibration, ADeviceInNoPairSeenBothWaysIsUnidentified) {
     EXPECT_EQ(r.values.status(lonely, s), ParameterStatus::kUnidentified);
     EXPECT_EQ(r.values.status(0, s), ParameterStatus::kEstimated);
   }
+  // The device in no data term takes no part in the held mean gains.
+  EXPECT_NEAR(MeanEstimated(r, TofModel::kTxGain), 0.5, 1e-8);
+  EXPECT_NEAR(MeanEstimated(r, TofModel::kRxGain), 0.5, 1e-8);
+}
+
+TEST(TofAutoCalibration, OnNoisyReadingsTheActiveTrianglesAreFoundAndHold) {
+  // The default simulation breaks the triangle inequality in its raw
+  // readings: constraint generation needs more than one round, some
+  // constraints end active, and every one holds at the optimum.
+  PairObservations obs = Calamari(false);
+  obs.reference.clear();
+  const TofModel model({"cm"});
+  const CalibrationResult r = Fit(obs, Method::kAuto);
+  const std::string& stage = r.stages.at(0);
+  const size_t at = stage.find(" active at the optimum");
+  ASSERT_NE(at, std::string::npos) << stage;
+  const size_t from = stage.rfind(' ', at - 1) + 1;
+  EXPECT_GT(std::stoi(stage.substr(from, at - from)), 0) << stage;
+  EXPECT_EQ(r.statistics.backend.find("in 1 rounds"), std::string::npos)
+      << r.statistics.backend;
+  const std::vector<double> d = model.Calibrate(obs, r.values);
+  std::map<std::pair<int32_t, int32_t>, double> directed;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    directed[{obs.source[i], obs.target[i]}] = d[i];
+  }
+  const auto mean = [&](int32_t a, int32_t b) {
+    return 0.5 * (directed.at({a, b}) + directed.at({b, a}));
+  };
+  for (int32_t a = 0; a < 32; ++a) {
+    for (int32_t b = a + 1; b < 32; ++b) {
+      for (int32_t c = b + 1; c < 32; ++c) {
+        EXPECT_GE(mean(a, b) + mean(b, c) - mean(a, c), -1e-6);
+        EXPECT_GE(mean(a, b) + mean(a, c) - mean(b, c), -1e-6);
+        EXPECT_GE(mean(a, c) + mean(b, c) - mean(a, b), -1e-6);
+      }
+    }
+  }
+  EXPECT_NEAR(MeanEstimated(r, TofModel::kTxGain), 0.5, 1e-8);
+  EXPECT_NEAR(MeanEstimated(r, TofModel::kRxGain), 0.5, 1e-8);
+}
+
+TEST(TofAutoCalibration, APriorOnOneDeviceLeavesTheOthersMeanHeld) {
+  PairObservations obs = Calamari(false);
+  obs.reference.clear();
+  const TofModel model({"cm"});
+  CalibrationOptions o;
+  o.method = Method::kAuto;
+  o.priors.push_back({"n0", "tx_gain", 0.7, 1e-5});
+  Result<CalibrationResult> r = Calibrate(model, obs, o);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const int32_t n0 = obs.devices.Find("n0");
+  EXPECT_NEAR(r->values.value(n0, TofModel::kTxGain), 0.7, 1e-3);
+  EXPECT_NEAR(MeanEstimated(*r, TofModel::kTxGain, n0), 0.5, 1e-8);
+  EXPECT_NEAR(MeanEstimated(*r, TofModel::kRxGain), 0.5, 1e-8);
 }
 
 TEST(TofAutoCalibration, ANonMetricModelIsRefused) {
