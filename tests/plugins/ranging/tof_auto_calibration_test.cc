@@ -41,6 +41,36 @@ double MeanEstimated(const CalibrationResult& r, int slot, int32_t skip = -1) {
   return count > 0 ? sum / count : std::numeric_limits<double>::quiet_NaN();
 }
 
+// The calibrated distance of every directed pair (one reading each).
+std::map<std::pair<int32_t, int32_t>, double> Directed(
+    const PairObservations& obs, const std::vector<double>& d) {
+  std::map<std::pair<int32_t, int32_t>, double> directed;
+  for (int64_t i = 0; i < obs.size(); ++i) {
+    directed[{obs.source[i], obs.target[i]}] = d[i];
+  }
+  return directed;
+}
+
+// Checks the triangle inequality, all rotations, on the pair means of every
+// triangle of observed pairs; returns how many triangles there are.
+size_t ExpectEveryTriangleHolds(
+    int32_t num_devices,
+    const std::map<std::pair<int32_t, int32_t>, double>& directed) {
+  std::vector<std::pair<int32_t, int32_t>> edges;
+  for (const auto& [pair, value] : directed) edges.push_back(pair);
+  const auto mean = [&](int32_t a, int32_t b) {
+    return 0.5 * (directed.at({a, b}) + directed.at({b, a}));
+  };
+  const auto triangles = Triangles(num_devices, edges);
+  for (const auto& [a, b, c] : triangles) {
+    const double ab = mean(a, b), bc = mean(b, c), ac = mean(a, c);
+    EXPECT_GE(ab + bc - ac, -1e-6) << a << " " << b << " " << c;
+    EXPECT_GE(ab + ac - bc, -1e-6) << a << " " << b << " " << c;
+    EXPECT_GE(ac + bc - ab, -1e-6) << a << " " << b << " " << c;
+  }
+  return triangles.size();
+}
+
 CalibrationResult Fit(const PairObservations& obs, Method method) {
   const TofModel model({"cm"});
   CalibrationOptions o;
@@ -73,10 +103,7 @@ TEST(TofAutoCalibration, WithoutDistancesTheOptimumIsConsistentAndMetric) {
   const TofModel model({"cm"});
   const CalibrationResult r = Fit(obs, Method::kAuto);
   const std::vector<double> d = model.Calibrate(obs, r.values);
-  std::map<std::pair<int32_t, int32_t>, double> directed;
-  for (int64_t i = 0; i < obs.size(); ++i) {
-    directed[{obs.source[i], obs.target[i]}] = d[i];
-  }
+  const auto directed = Directed(obs, d);
   // Noise-free readings: the two directions of every pair can agree
   // exactly, and the optimum makes them agree far better than the raw
   // readings do.
@@ -93,19 +120,7 @@ TEST(TofAutoCalibration, WithoutDistancesTheOptimumIsConsistentAndMetric) {
   }
   EXPECT_LT(calibrated, 1e-3 * raw) << "raw asymmetry " << raw;
   // Every triangle inequality holds on the pair means.
-  std::vector<std::pair<int32_t, int32_t>> edges;
-  for (const auto& [pair, value] : directed) edges.push_back(pair);
-  const auto mean = [&](int32_t a, int32_t b) {
-    return 0.5 * (directed.at({a, b}) + directed.at({b, a}));
-  };
-  const auto triangles = Triangles(obs.devices.size(), edges);
-  EXPECT_EQ(triangles.size(), 4960u);
-  for (const auto& [a, b, c] : triangles) {
-    const double ab = mean(a, b), bc = mean(b, c), ac = mean(a, c);
-    EXPECT_GE(ab + bc - ac, -1e-6);
-    EXPECT_GE(ab + ac - bc, -1e-6);
-    EXPECT_GE(ac + bc - ab, -1e-6);
-  }
+  EXPECT_EQ(ExpectEveryTriangleHolds(obs.devices.size(), directed), 4960u);
   // What symmetric pairs cannot see is named, in parameter terms.
   bool named = false;
   for (const std::string& note : r.notes) {
@@ -190,23 +205,10 @@ TEST(TofAutoCalibration, OnNoisyReadingsTheActiveTrianglesAreFoundAndHold) {
   EXPECT_GT(std::stoi(stage.substr(from, at - from)), 0) << stage;
   EXPECT_EQ(r.statistics.backend.find("in 1 rounds"), std::string::npos)
       << r.statistics.backend;
-  const std::vector<double> d = model.Calibrate(obs, r.values);
-  std::map<std::pair<int32_t, int32_t>, double> directed;
-  for (int64_t i = 0; i < obs.size(); ++i) {
-    directed[{obs.source[i], obs.target[i]}] = d[i];
-  }
-  const auto mean = [&](int32_t a, int32_t b) {
-    return 0.5 * (directed.at({a, b}) + directed.at({b, a}));
-  };
-  for (int32_t a = 0; a < 32; ++a) {
-    for (int32_t b = a + 1; b < 32; ++b) {
-      for (int32_t c = b + 1; c < 32; ++c) {
-        EXPECT_GE(mean(a, b) + mean(b, c) - mean(a, c), -1e-6);
-        EXPECT_GE(mean(a, b) + mean(a, c) - mean(b, c), -1e-6);
-        EXPECT_GE(mean(a, c) + mean(b, c) - mean(a, b), -1e-6);
-      }
-    }
-  }
+  EXPECT_EQ(
+      ExpectEveryTriangleHolds(obs.devices.size(),
+                               Directed(obs, model.Calibrate(obs, r.values))),
+      4960u);
   EXPECT_NEAR(MeanEstimated(r, TofModel::kTxGain), 0.5, 1e-8);
   EXPECT_NEAR(MeanEstimated(r, TofModel::kRxGain), 0.5, 1e-8);
 }
