@@ -93,10 +93,10 @@ void FuzzPairObservations(std::string_view data) {
     Result<double> field = ParseFiniteDouble(t.Field(i, c_value), "", "");
     FUZZ_CHECK(field.ok() && *field == obs.value[i], at + ": value differs");
     if (obs.has_reference() && std::isnan(obs.reference[i])) {
-      FUZZ_CHECK(options.allow_missing_reference &&
-                     t.Field(i, c_reference).empty(),
-                 at + ": a missing reference read from '" +
-                     std::string(t.Field(i, c_reference)) + "'");
+      FUZZ_CHECK(
+          options.allow_missing_reference && t.Field(i, c_reference).empty(),
+          at + ": a missing reference read from '" +
+              std::string(t.Field(i, c_reference)) + "'");
     } else if (obs.has_reference()) {
       const double ref = obs.reference[i];
       FUZZ_CHECK(
