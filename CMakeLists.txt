@@ -76,6 +76,16 @@ target_link_libraries(HYPRE::HYPRE INTERFACE ${HYPRE_LIBRARY} MPI::MPI_CXX)
 # auto-calibration's quadratic program. Found through its pkg-config file.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+# Ceres (libceres-dev): Levenberg-Marquardt for the starting positions of the
+# joint localisation (core/src/localisation/start_positions.h). Found by
+# hand: find_package(Ceres) runs Ceres' own FindSuiteSparse, which edits the
+# project's SuiteSparse::CHOLMOD target (adds directory-local METIS::METIS).
+find_path(CERES_INCLUDE_DIR ceres/ceres.h REQUIRED)
+find_library(CERES_LIBRARY ceres REQUIRED)
+find_library(GLOG_LIBRARY glog REQUIRED)
+add_library(macrocal_ceres INTERFACE IMPORTED)
+target_include_directories(macrocal_ceres SYSTEM INTERFACE ${CERES_INCLUDE_DIR})
+target_link_libraries(macrocal_ceres INTERFACE ${CERES_LIBRARY} ${GLOG_LIBRARY})
 
 add_subdirectory(core)
 add_subdirectory(plugins)

@@ -8,4 +8,4 @@ target_compile_options(macrocal_core PRIVATE ${MACROCAL_WARNINGS})
 target_link_libraries(macrocal_core
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE Boost::graph SuiteSparse::CHOLMOD HYPRE::HYPRE LAPACK::LAPACK
-          PkgConfig::IPOPT)
+          PkgConfig::IPOPT macrocal_ceres)

@@ -85,14 +85,8 @@ set_property(TARGET apps_tests APPEND PROPERTY LINK_DEPENDS
              ${CMAKE_CURRENT_BINARY_DIR}/regression_cases.txt)
 
 # Ceres is the independent nonlinear least-squares solver the tof-full tests
-# check the core's Gauss-Newton optimum against. Found by hand:
-# find_package(Ceres) runs Ceres' own FindSuiteSparse, which edits the
-# project's SuiteSparse::CHOLMOD target (adds directory-local METIS::METIS).
-find_path(CERES_INCLUDE_DIR ceres/ceres.h REQUIRED)
-find_library(CERES_LIBRARY ceres REQUIRED)
-find_library(GLOG_LIBRARY glog REQUIRED)
-target_include_directories(plugins_ranging_tests SYSTEM PRIVATE ${CERES_INCLUDE_DIR})
-target_link_libraries(plugins_ranging_tests PRIVATE ${CERES_LIBRARY} ${GLOG_LIBRARY})
+# check the core's Gauss-Newton optimum against (the top level finds it).
+target_link_libraries(plugins_ranging_tests PRIVATE macrocal_ceres)
 
 if(MACROCAL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)

@@ -19,6 +19,7 @@ struct CompareArgs {
   PluginFlags model_flags;
   std::string aggregate = "none";
   std::vector<std::string> methods;
+  std::vector<std::string> positions;
   std::string gauge = "sum-to-zero";
   std::string folds = "5";
   uint64_t seed = 1;
@@ -50,9 +51,11 @@ Status ParseFolds(const std::string& text, int* folds, bool* blocked) {
 
 int RunCompare(const CompareArgs& args) {
   const char* cmd = "compare";
-  if (Status s =
-          CheckOutputPaths({{"input", args.input}}, {{"-o", args.output}});
-      !s.ok()) {
+  std::vector<RolePath> inputs = {{"input", args.input}};
+  for (const std::string& file : args.positions) {
+    inputs.push_back({"--positions", file});
+  }
+  if (Status s = CheckOutputPaths(inputs, {{"-o", args.output}}); !s.ok()) {
     return Fail(cmd, s);
   }
   Result<const ModelPlugin*> plugin = args.registry->Model(args.model);
@@ -64,6 +67,7 @@ int RunCompare(const CompareArgs& args) {
   if (!options.ok()) return Fail(cmd, options.status());
   request.model_options = *options;
   request.input = args.input;
+  request.positions = args.positions;
   for (const std::string& name : args.methods) {
     Result<Method> m = ParseMethod(name);
     if (!m.ok()) return Fail(cmd, m.status());
@@ -134,6 +138,13 @@ void AddCompareCommand(CLI::App& app, const CommandLine& line, Action* run) {
       ->capture_default_str();
   cmd->add_option("--gauge", args->gauge, "reference or sum-to-zero")
       ->capture_default_str();
+  cmd->add_option("--positions", args->positions,
+                  "one more row per file (repeatable): joint localisation "
+                  "and calibration with the known positions of its devices "
+                  "(CSV device,x,y[,z], anchors), scored against the truth "
+                  "it does not see")
+      ->expected(1)
+      ->take_all();
   cmd->add_option("--folds", args->folds,
                   "k for k-fold held-out evaluation (0: none); event models "
                   "also blocked or blocked:K (contiguous blocks of events)")

@@ -32,6 +32,8 @@ struct FitArgs {
   std::string loss = "squared";
   double loss_tuning = 0;
   std::string residuals;
+  std::string positions;
+  std::string positions_out;
   std::string aggregate = "none";
   ConstraintFlags constraints;
   bool exclude_faults = false;
@@ -44,12 +46,14 @@ struct FitArgs {
 int RunFit(const FitArgs& args) {
   const char* cmd = "fit";
   const ConstraintSources& c = args.constraints.sources;
-  if (Status s = CheckOutputPaths(
-          {{"input", args.input},
-           {"--hold-file", c.hold_file},
-           {"--prior-file", c.prior_file},
-           {"--anchors", c.anchors}},
-          {{"-o", args.output}, {"--residuals", args.residuals}});
+  if (Status s = CheckOutputPaths({{"input", args.input},
+                                   {"--hold-file", c.hold_file},
+                                   {"--prior-file", c.prior_file},
+                                   {"--anchors", c.anchors},
+                                   {"--positions", args.positions}},
+                                  {{"-o", args.output},
+                                   {"--residuals", args.residuals},
+                                   {"--positions-out", args.positions_out}});
       !s.ok()) {
     return Fail(cmd, s);
   }
@@ -86,6 +90,11 @@ int RunFit(const FitArgs& args) {
   request.aggregate = *aggregation;
   if (args.exclude_faults) request.exclude_faults = args.faults.options;
   request.keep_input_rows = !args.residuals.empty();
+  request.positions = args.positions;
+  if (!args.positions_out.empty() && args.positions.empty()) {
+    return Fail(cmd, InvalidArgument("--positions-out writes the positions a "
+                                     "fit with --positions estimates"));
+  }
   if (*aggregation != Aggregation::kNone && !args.residuals.empty()) {
     return Fail(cmd, InvalidArgument("--residuals lists input rows; it cannot "
                                      "be combined with --aggregate"));
@@ -118,6 +127,14 @@ int RunFit(const FitArgs& args) {
     Result<std::string> residuals = FitResidualsCsv(*fit);
     if (!residuals.ok()) return Fail(cmd, residuals.status());
     if (Status s = WriteFileAtomically(args.residuals, *residuals); !s.ok()) {
+      return Fail(cmd, s);
+    }
+  }
+  if (!args.positions_out.empty()) {
+    if (Status s = WriteFileAtomically(
+            args.positions_out,
+            PositionsCsv(*fit->positions, fit->data.devices()));
+        !s.ok()) {
       return Fail(cmd, s);
     }
   }
@@ -165,7 +182,8 @@ void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run) {
                   "shows its options)")
       ->capture_default_str();
   cmd->add_option("--method", args->method,
-                  "none, uniform, iterative, mean or joint (pair models); "
+                  "none, uniform, iterative, mean, joint or auto (pair "
+                  "models); "
                   "none, reference or joint (event models); default: joint");
   cmd->add_option("--gauge", args->gauge, "reference or sum-to-zero")
       ->capture_default_str();
@@ -203,6 +221,15 @@ void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run) {
                 "of fitting the rest and reporting its parameters "
                 "unidentified");
   args->constraints.Add(cmd);
+  cmd->add_option("--positions", args->positions,
+                  "joint localisation and calibration: CSV device,x,y[,z] of "
+                  "the devices whose positions are known (anchors, in the "
+                  "unit of the truth); the others' positions are estimated "
+                  "with the calibration and the truth column is not used "
+                  "(joint method; models whose truth is a distance)");
+  cmd->add_option("--positions-out", args->positions_out,
+                  "with --positions: write every device's position and σ "
+                  "(CSV device,x,y[,z],sigma_x,sigma_y[,sigma_z],status)");
   CLI::Option* exclude = cmd->add_flag(
       "--exclude-faults", args->exclude_faults,
       "detect faults first (as `faults` does, same options; no priors, no "

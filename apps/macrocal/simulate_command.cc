@@ -20,14 +20,17 @@ struct SimulateArgs {
   std::string layout;
   std::string output = "-";
   std::string truth_params;
+  std::string positions_out;
   PluginFlags layout_flags;
   PluginFlags fault_flags;
 };
 
 int RunSimulate(const SimulateArgs& args) {
   const char* cmd = "simulate";
-  if (Status s = CheckOutputPaths(
-          {}, {{"-o", args.output}, {"--truth-params", args.truth_params}});
+  if (Status s =
+          CheckOutputPaths({}, {{"-o", args.output},
+                                {"--truth-params", args.truth_params},
+                                {"--positions-out", args.positions_out}});
       !s.ok()) {
     return Fail(cmd, s);
   }
@@ -42,6 +45,10 @@ int RunSimulate(const SimulateArgs& args) {
   Result<Simulated> sim =
       Simulate(*args.registry, args.layout, *options, *faults);
   if (!sim.ok()) return Fail(cmd, sim.status());
+  if (!args.positions_out.empty() && sim->positions_csv.empty()) {
+    return Fail(cmd, InvalidArgument("layout '" + args.layout +
+                                     "' places no devices at positions"));
+  }
   if (!args.truth_params.empty()) {
     Status s = WriteFileAtomically(
         args.truth_params,
@@ -49,6 +56,12 @@ int RunSimulate(const SimulateArgs& args) {
                         nlohmann::json::error_handler_t::replace) +
             "\n");
     if (!s.ok()) return Fail(cmd, s);
+  }
+  if (!args.positions_out.empty()) {
+    if (Status s = WriteFileAtomically(args.positions_out, sim->positions_csv);
+        !s.ok()) {
+      return Fail(cmd, s);
+    }
   }
   if (Status s = WriteFileAtomically(args.output, sim->csv); !s.ok()) {
     return Fail(cmd, s);
@@ -77,6 +90,9 @@ void AddSimulateCommand(CLI::App& app, const CommandLine& line, Action* run) {
       ->capture_default_str();
   cmd->add_option("--truth-params", args->truth_params,
                   "also write the true parameters (JSON)");
+  cmd->add_option("--positions-out", args->positions_out,
+                  "also write the devices' true positions (CSV device,x,y in "
+                  "the unit of the truth), for fit --positions");
   const std::string layout = LayoutNamed(line.argc, line.argv, *line.registry);
   if (const SimulatorPlugin* plugin = line.registry->FindSimulator(layout)) {
     args->layout_flags.Add(cmd, plugin->options, "layout " + layout,

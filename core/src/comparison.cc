@@ -2,10 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <map>
+#include <memory>
 #include <numeric>
 #include <random>
 #include <utility>
+
+#include "macrocal/localisation.h"
 
 namespace macrocal {
 
@@ -44,31 +49,20 @@ Result<std::vector<MethodComparison>> CompareMethods(
   std::vector<int> fold;
   if (options.folds >= 2) fold = AssignFolds(obs, options.folds, options.seed);
   std::vector<MethodComparison> out;
-  for (Method method : options.methods) {
+  // One row: `fit` on all observations, then on every fold's training rows.
+  using FitFunction =
+      std::function<Result<CalibrationResult>(const PairObservations&)>;
+  const auto compare = [&](Method method, std::string label,
+                           const FitFunction& fit_rows) {
     MethodComparison row;
     row.method = method;
-    CalibrationOptions copt = options.calibration;
-    copt.method = method;
-    copt.uncertainty = UncertaintyMode::kOff;  // compare reports errors only
-    // The folds eliminate the parameters in the order found for the whole
-    // network: one ordering instead of one per fold.
-    EliminationOrders orders;
-    copt.elimination_orders = &orders;
-    // The auto-calibration is scored as it runs in the field: without the
-    // known distances, which only judge its result.
-    const auto fit_input = [method](const PairObservations& o) {
-      PairObservations copy = o;
-      if (method == Method::kAuto) copy.reference.clear();
-      return copy;
-    };
-    Result<CalibrationResult> full =
-        method == Method::kAuto ? Calibrate(model, fit_input(obs), copt)
-                                : Calibrate(model, obs, copt);
+    row.label = std::move(label);
+    Result<CalibrationResult> full = fit_rows(obs);
     if (!full.ok()) {
       row.ok = false;
       row.message = full.status().message();
       out.push_back(std::move(row));
-      continue;
+      return;
     }
     row.train =
         SummarizeErrors(model.Calibrate(obs, full->values), obs.reference);
@@ -81,9 +75,7 @@ Result<std::vector<MethodComparison>> CompareMethods(
           train[i] = fold[i] != k;
           test[i] = fold[i] == k;
         }
-        const PairObservations train_obs = obs.Subset(train);
-        Result<CalibrationResult> fit =
-            Calibrate(model, fit_input(train_obs), copt);
+        Result<CalibrationResult> fit = fit_rows(obs.Subset(train));
         if (!fit.ok()) {
           ++row.failed_folds;
           continue;
@@ -98,6 +90,42 @@ Result<std::vector<MethodComparison>> CompareMethods(
       row.heldout = SummarizeErrors(predicted, obs.reference);
     }
     out.push_back(std::move(row));
+  };
+  for (Method method : options.methods) {
+    CalibrationOptions copt = options.calibration;
+    copt.method = method;
+    copt.uncertainty = UncertaintyMode::kOff;  // compare reports errors only
+    // The folds eliminate the parameters in the order found for the whole
+    // network: one ordering instead of one per fold.
+    auto orders = std::make_shared<EliminationOrders>();
+    copt.elimination_orders = orders.get();
+    // The auto-calibration is scored as it runs in the field: without the
+    // known distances, which only judge its result.
+    compare(method, ToString(method),
+            [&model, copt, orders, method](const PairObservations& o) {
+              if (method != Method::kAuto) return Calibrate(model, o, copt);
+              PairObservations copy = o;
+              copy.reference.clear();
+              return Calibrate(model, copy, copt);
+            });
+  }
+  std::map<int64_t, int> per_count;
+  for (const KnownPositions& k : options.positions) ++per_count[k.size()];
+  for (const KnownPositions& known : options.positions) {
+    CalibrationOptions copt = options.calibration;
+    copt.method = Method::kJoint;
+    copt.uncertainty = UncertaintyMode::kOff;
+    const std::string label = per_count[known.size()] > 1
+                                  ? known.name
+                                  : "anchors:" + std::to_string(known.size());
+    compare(Method::kJoint, label,
+            [&model, copt,
+             &known](const PairObservations& o) -> Result<CalibrationResult> {
+              Result<LocalisationResult> r =
+                  CalibrateWithPositions(model, o, known, copt);
+              if (!r.ok()) return r.status();
+              return std::move(r->calibration);
+            });
   }
   return out;
 }

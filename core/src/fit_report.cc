@@ -205,6 +205,14 @@ std::string FitReportText(const FitOutcome& fit) {
   out << "\n" << (events ? kind : std::string("device"));
   for (const auto& s : specs) out << "\t" << s.name << " [" << s.unit << "]";
   for (const std::string& c : section.column_names) out << "\t" << c;
+  const PositionEstimates* positions =
+      fit.positions ? &*fit.positions : nullptr;
+  if (positions) {
+    for (int a = 0; a < positions->dimension; ++a) {
+      out << "\t"
+          << "xyz"[a] << " [" << fit.model.pair->calibrated_unit() << "]";
+    }
+  }
   out << "\n";
   for (int32_t d = 0; d < devices.size(); ++d) {
     out << devices.name(d);
@@ -226,6 +234,19 @@ std::string FitReportText(const FitOutcome& fit) {
     }
     for (const auto& column : section.columns) {
       out << "\t" << column[static_cast<size_t>(d)];
+    }
+    for (int a = 0; positions && a < positions->dimension; ++a) {
+      const size_t k = static_cast<size_t>(d) * positions->dimension + a;
+      const PositionStatus status = positions->status[d];
+      out << "\t";
+      if (status == PositionStatus::kUnidentified) {
+        out << "unidentified";
+        continue;
+      }
+      const double sigma = positions->sigma[k];
+      out << ReportValue(positions->position[k], sigma);
+      if (sigma > 0) out << " ± " << FormatSignificant(sigma, 2);
+      if (status == PositionStatus::kAnchor) out << " (anchor)";
     }
     out << "\n";
   }

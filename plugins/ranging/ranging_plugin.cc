@@ -285,6 +285,7 @@ Result<Simulated> RunTofSimulation(Layout layout, const nlohmann::json& j) {
   Simulated out;
   out.csv = SimulationToCsv(*sim);
   out.truth = TrueParametersJson(*sim);
+  out.positions_csv = PositionsCsv(*sim);
   out.devices = static_cast<int64_t>(sim->devices.size());
   out.rows = static_cast<int64_t>(sim->rows.size());
   out.targets.value_column = "measured";

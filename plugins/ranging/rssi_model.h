@@ -82,6 +82,10 @@ class RssiModel : public Model {
   explicit RssiModel(RssiOptions options);
   static Result<std::unique_ptr<Model>> Create(const nlohmann::json& options);
 
+  // In output "rss" the reference column is the RSSI, not a distance.
+  bool reference_is_distance() const override {
+    return options_.output == RssiOutput::kDistance;
+  }
   std::string name() const override { return "rssi"; }
   std::vector<std::string> roles() const override {
     return {"transmitter", "receiver"};

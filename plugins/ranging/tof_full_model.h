@@ -79,6 +79,7 @@ class TofFullModel : public Model {
   explicit TofFullModel(TofFullOptions options);
   static Result<std::unique_ptr<Model>> Create(const nlohmann::json& options);
 
+  bool reference_is_distance() const override { return true; }
   std::string name() const override { return "tof-full"; }
   std::vector<std::string> roles() const override {
     return {"transmitter", "receiver"};

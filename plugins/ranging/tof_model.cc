@@ -104,6 +104,13 @@ Status TofModel::Linearize(const PairObservations& obs,
   return Status::Ok();
 }
 
+Status TofModel::ReferenceSlopes(const PairObservations& observations,
+                                 const ParameterValues& /*at*/,
+                                 std::vector<double>* slopes) const {
+  slopes->assign(static_cast<size_t>(observations.size()), -1.0);
+  return Status::Ok();
+}
+
 std::vector<double> TofModel::Calibrate(const PairObservations& obs,
                                         const ParameterValues& v) const {
   std::vector<double> out(obs.size());

@@ -69,6 +69,11 @@ class TofModel : public Model {
                                 const ParameterValues& values) const override;
   std::string calibrated_unit() const override { return options_.unit; }
   bool metric_predictions() const override { return true; }
+  bool reference_is_distance() const override { return true; }
+  // The target is the truth itself: ∂residual/∂truth = −1 on every row.
+  Status ReferenceSlopes(const PairObservations& observations,
+                         const ParameterValues& at,
+                         std::vector<double>* slopes) const override;
   std::vector<std::string> PlausibilityNotes(
       const PairObservations& observations,
       const ParameterValues& values) const override;

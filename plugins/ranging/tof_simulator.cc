@@ -234,6 +234,15 @@ std::string SimulationToCsv(const Simulation& sim) {
   return out;
 }
 
+std::string PositionsCsv(const Simulation& sim) {
+  std::string out = "device,x,y\n";
+  for (const SimulatedDevice& d : sim.devices) {
+    out += d.id + "," + FormatShortest(d.x_cm) + "," + FormatShortest(d.y_cm) +
+           "\n";
+  }
+  return out;
+}
+
 nlohmann::json TrueParametersJson(const Simulation& sim) {
   using nlohmann::json;
   json devices = json::array();

@@ -112,6 +112,9 @@ std::string SimulationToCsv(const Simulation& simulation);
 // cm, method "truth"), for `apply` and for tests.
 nlohmann::json TrueParametersJson(const Simulation& simulation);
 
+// The devices' positions as a positions file: device,x,y in cm.
+std::string PositionsCsv(const Simulation& simulation);
+
 }  // namespace macrocal::ranging
 
 #endif  // MACROCAL_PLUGINS_RANGING_TOF_SIMULATOR_H_

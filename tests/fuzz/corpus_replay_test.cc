@@ -31,6 +31,7 @@ const Entry kHarnesses[] = {
     {"parameter_file", FuzzParameterFile},
     {"constraints", FuzzConstraints},
     {"exact_number", FuzzExactNumber},
+    {"positions", FuzzPositions},
 };
 
 const fs::path kRoot = fs::path(MACROCAL_SOURCE_DIR) / "tests" / "fuzz";

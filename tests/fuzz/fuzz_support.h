@@ -30,6 +30,7 @@ void FuzzEventObservations(std::string_view data);
 void FuzzParameterFile(std::string_view data);
 void FuzzConstraints(std::string_view data);
 void FuzzExactNumber(std::string_view data);
+void FuzzPositions(std::string_view data);
 
 class PropertyFailure : public std::runtime_error {
  public:

@@ -28,7 +28,10 @@ struct CompareRequest {
   std::string model;  // empty: the registry's default model
   nlohmann::json model_options = nlohmann::json::object();
   std::string input;
-  std::vector<Method> methods;     // empty: every method of the model
+  std::vector<Method> methods;  // empty: every method of the model
+  // Pair models whose truth is a distance: one more row per file, joint
+  // localisation with its known positions (comparison.h).
+  std::vector<std::string> positions;
   CalibrationOptions calibration;  // method ignored
   // Told of the reading; may be null (the folds' fits report nothing).
   ProgressSink* progress = nullptr;
@@ -40,6 +43,7 @@ struct CompareRequest {
 
 struct MethodRow {
   Method method;
+  std::string label;  // the method's name, or "anchors:K" (comparison.h)
   bool ok = true;
   std::string message;
   ErrorSummary train, heldout;

@@ -16,11 +16,15 @@
 #include "macrocal/metrics.h"
 #include "macrocal/model.h"
 #include "macrocal/observations.h"
+#include "macrocal/positions.h"
 
 namespace macrocal {
 
 struct MethodComparison {
   Method method;
+  // The method's name, or for joint localisation "anchors:K" (K anchors
+  // of the positions file; the file's name when two files have K).
+  std::string label;
   bool ok = true;
   std::string message;   // why the method failed on the full data
   ErrorSummary train;    // fitted and evaluated on all observations
@@ -31,7 +35,11 @@ struct MethodComparison {
 struct ComparisonOptions {
   std::vector<Method> methods = AllMethods();
   CalibrationOptions calibration;  // method field ignored
-  int folds = 5;                   // < 2: no held-out evaluation
+  // Each adds a row: joint localisation and calibration with these known
+  // positions (localisation.h), fitted without the truth, which only
+  // scores it.
+  std::vector<KnownPositions> positions;
+  int folds = 5;  // < 2: no held-out evaluation
   uint64_t seed = 1;
 };
 

@@ -10,6 +10,9 @@
 // asked; add the holds, priors and anchors; fit (Calibrate or
 // CalibrateEvents).
 //
+// Joint localisation (FitRequest::positions): the truth is replaced by the
+// distances between known and estimated positions (CalibrateWithPositions).
+//
 // Fault exclusion (FitRequest::exclude_faults, faults.h): after reading,
 // DetectFaults runs on the observations with the same model, calibration
 // options and constraints (it takes no priors, and rows are not aggregated
@@ -31,6 +34,7 @@
 #include "macrocal/dataset.h"
 #include "macrocal/fault_options.h"
 #include "macrocal/model_instance.h"
+#include "macrocal/positions.h"
 #include "macrocal/progress.h"
 #include "macrocal/registry.h"
 #include "macrocal/repeated_observations.h"
@@ -51,6 +55,10 @@ struct FitRequest {
   Aggregation aggregate = Aggregation::kNone;  // pair models only
   // Set: detect faults first and fit without the readings excluded.
   std::optional<FaultOptions> exclude_faults;
+  // Non-empty: joint localisation and calibration (localisation.h) with the
+  // known positions of this file; pair models whose truth is a distance,
+  // joint method only; the rows' truth is not needed and not used.
+  std::string positions;
   // Keep every input row's text, for FitResidualsCsv.
   bool keep_input_rows = false;
   // Told of each stage (reading, assembling, solving...); may be null.
@@ -85,6 +93,8 @@ struct FitOutcome {
   // Per observation (pairs: per row of data.pairs; events: per reading):
   // residual in the model's residual unit (NaN where not used).
   std::vector<double> residual;
+  // With FitRequest::positions: every device's position.
+  std::optional<PositionEstimates> positions;
   // With exclude_faults: the fault report (its indices are those of the
   // observations read; FaultReport::excluded marks the ones left out).
   std::shared_ptr<const FaultReport> faults;

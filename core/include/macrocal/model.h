@@ -160,9 +160,30 @@ class Model {
   // a distance between its two devices: the same both ways and bound by the
   // triangle inequality. Auto-calibration (Method::kAuto) needs it.
   virtual bool metric_predictions() const { return false; }
+  // True when a row's known answer (PairObservations::reference) is the
+  // distance between its two devices, in the model's distance unit: joint
+  // localisation (localisation.h) then replaces it by the distance between
+  // the devices' estimated positions.
+  virtual bool reference_is_distance() const { return false; }
+  // ∂residual_i/∂reference_i of every row at `at` (residual = prediction −
+  // target, both of which may depend on the reference), for joint
+  // localisation. Default: central differences of Linearize, with a step
+  // of 1e-6·(1 + |reference|); a model that knows it exactly overrides it.
+  virtual Status ReferenceSlopes(const PairObservations& observations,
+                                 const ParameterValues& at,
+                                 std::vector<double>* slopes) const;
   // Starting values of a nonlinear model's joint fit, written over `values`
   // (which hold the defaults). The default keeps the defaults.
   virtual Status InitialValues(const PairObservations& /*observations*/,
+                               ParameterValues* /*values*/) const {
+    return Status::Ok();
+  }
+
+  // The values a nonlinear model's joint fit restarts from when its
+  // linearisation at InitialValues is singular beyond the declared gauge
+  // (calibration.h), written over `values` (which hold the defaults).
+  // Default: the defaults.
+  virtual Status RestartValues(const PairObservations& /*observations*/,
                                ParameterValues* /*values*/) const {
     return Status::Ok();
   }

@@ -90,6 +90,10 @@ struct Simulated {
   int64_t devices = 0;
   int64_t rows = 0;
   FaultTargets targets;
+  // The devices' true positions as a positions file (positions.h:
+  // device,x,y[,z] in the unit of the truth); empty when the layout has
+  // none.
+  std::string positions_csv;
 };
 
 struct SimulatorPlugin {

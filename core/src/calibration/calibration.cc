@@ -280,6 +280,10 @@ Result<CalibrationResult> Calibrate(const Model& model,
           outcome.status().message() +
           "); the fit was restarted from the default values");
       result.values = DefaultValues(model, observations.devices.size());
+      if (Status s = model.RestartValues(observations, &result.values);
+          !s.ok()) {
+        return s;
+      }
       if (Result<UserConstraints> again = ResolveUserConstraints(
               model, observations, options, &result.values);
           !again.ok()) {

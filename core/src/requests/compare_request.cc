@@ -44,11 +44,11 @@ void PairTable(const CompareOutcome& c, std::ostringstream& out) {
   out << "\n";
   for (const MethodRow& r : c.methods) {
     if (!r.ok) {
-      out << ToString(r.method) << ": failed: " << r.message << "\n";
+      out << r.label << ": failed: " << r.message << "\n";
       continue;
     }
-    std::snprintf(line, sizeof(line), "%-10s %12s %10s %10s",
-                  ToString(r.method), Percent(r.train.avg_rel_error).c_str(),
+    std::snprintf(line, sizeof(line), "%-10s %12s %10s %10s", r.label.c_str(),
+                  Percent(r.train.avg_rel_error).c_str(),
                   FormatSignificant(r.train.rmse, 4).c_str(),
                   FormatSignificant(r.train.max_abs_error, 4).c_str());
     out << line;
@@ -85,13 +85,13 @@ void AbsoluteTable(const CompareOutcome& c, bool truth,
   out << "\n";
   for (const MethodRow& r : c.methods) {
     if (!r.ok) {
-      out << ToString(r.method) << ": failed: " << r.message << "\n";
+      out << r.label << ": failed: " << r.message << "\n";
       continue;
     }
     const ErrorSummary& train = truth ? r.truth_train : r.train;
     const ErrorSummary& held = truth ? r.truth_heldout : r.heldout;
     std::snprintf(line, sizeof(line), "%-10s %10s %10s %10s %10s",
-                  ToString(r.method), FormatSignificant(train.rmse, 4).c_str(),
+                  r.label.c_str(), FormatSignificant(train.rmse, 4).c_str(),
                   FormatSignificant(train.mean_abs_error, 4).c_str(),
                   FormatSignificant(train.p95_abs_error, 4).c_str(),
                   FormatSignificant(train.max_abs_error, 4).c_str());
@@ -178,6 +178,11 @@ Result<CompareOutcome> Compare(const Registry& registry,
     copt.calibration = request.calibration;
     copt.folds = request.folds;
     copt.seed = request.seed;
+    for (const std::string& file : request.positions) {
+      Result<KnownPositions> known = ReadPositions(file);
+      if (!known.ok()) return known.status();
+      copt.positions.push_back(std::move(known).value());
+    }
     Result<std::vector<MethodComparison>> rows =
         CompareMethods(*model->pair, data->pairs, copt);
     if (!rows.ok()) return rows.status();
@@ -185,6 +190,7 @@ Result<CompareOutcome> Compare(const Registry& registry,
     for (const MethodComparison& r : *rows) {
       MethodRow row;
       row.method = r.method;
+      row.label = r.label;
       row.ok = r.ok;
       row.message = r.message;
       row.train = r.train;
@@ -193,6 +199,10 @@ Result<CompareOutcome> Compare(const Registry& registry,
       out.methods.push_back(std::move(row));
     }
     return out;
+  }
+  if (!request.positions.empty()) {
+    return InvalidArgument("--positions is for pair models; model '" +
+                           model_name + "' reads events");
   }
   if (request.aggregate != Aggregation::kNone) {
     return InvalidArgument(
@@ -220,6 +230,7 @@ Result<CompareOutcome> Compare(const Registry& registry,
   for (const EventMethodComparison& r : *rows) {
     MethodRow row;
     row.method = r.method;
+    row.label = ToString(r.method);
     row.ok = r.ok;
     row.message = r.message;
     row.train = r.train;
@@ -294,7 +305,7 @@ nlohmann::ordered_json CompareJson(const CompareOutcome& c) {
         if (c.folds >= 2) m["truth_heldout"] = SummaryJson(r.truth_heldout);
       }
     }
-    methods[ToString(r.method)] = std::move(m);
+    methods[r.label] = std::move(m);
   }
   return {{"input", c.input},
           {"model", {{"name", c.model}, {"options", c.model_options}}},

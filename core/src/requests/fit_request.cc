@@ -5,6 +5,7 @@
 
 #include "macrocal/event_fit.h"
 #include "macrocal/faults.h"
+#include "macrocal/localisation.h"
 #include "macrocal/number_format.h"
 
 namespace macrocal {
@@ -39,15 +40,27 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
         "fault exclusion leaves out input rows; it cannot be combined with "
         "aggregating repeated measurements");
   }
+  const bool localise = !request.positions.empty();
+  if (localise) {
+    if (model->kind() != ObservationKind::kPairs) {
+      return InvalidArgument("--positions is for pair models; model '" +
+                             model_name + "' reads events");
+    }
+    if (request.exclude_faults) {
+      return InvalidArgument(
+          "--positions cannot be combined with fault exclusion, which fits "
+          "against the truth");
+    }
+  }
   DatasetOptions read;
   // Pair models fit to their known answers (so does fault detection), except
   // for the auto-calibration, which uses them when there are; for event
   // models a truth is for evaluation only.
   read.require_truth =
-      model->kind() == ObservationKind::kPairs &&
+      model->kind() == ObservationKind::kPairs && !localise &&
       ((options.method != Method::kNone && options.method != Method::kAuto) ||
        request.exclude_faults.has_value());
-  read.allow_missing_truth = options.method == Method::kAuto;
+  read.allow_missing_truth = options.method == Method::kAuto || localise;
   read.keep_raw_rows = request.keep_input_rows;
   read.progress = request.progress;
   options.progress = request.progress;
@@ -119,8 +132,21 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
       !s.ok()) {
     return s;
   }
+  std::optional<KnownPositions> known;
+  if (localise) {
+    Result<KnownPositions> k = ReadPositions(request.positions);
+    if (!k.ok()) return k.status();
+    known = std::move(k).value();
+  }
   t0 = Clock::now();
-  if (model->kind() == ObservationKind::kPairs) {
+  if (localise) {
+    Result<LocalisationResult> r =
+        CalibrateWithPositions(*model->pair, data->pairs, *known, options);
+    if (!r.ok()) return r.status();
+    out.result = std::move(r->calibration);
+    out.positions = std::move(r->positions);
+    out.residual = out.result.residual;
+  } else if (model->kind() == ObservationKind::kPairs) {
     Result<CalibrationResult> r = Calibrate(*model->pair, data->pairs, options);
     if (!r.ok()) return r.status();
     out.result = std::move(r).value();
