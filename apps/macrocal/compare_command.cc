@@ -20,6 +20,7 @@ struct CompareArgs {
   std::string aggregate = "none";
   std::vector<std::string> methods;
   std::vector<std::string> positions;
+  ConstraintSources constraints;
   std::string gauge = "sum-to-zero";
   std::string folds = "5";
   uint64_t seed = 1;
@@ -55,6 +56,8 @@ int RunCompare(const CompareArgs& args) {
   for (const std::string& file : args.positions) {
     inputs.push_back({"--positions", file});
   }
+  inputs.push_back({"--hold-file", args.constraints.hold_file});
+  inputs.push_back({"--prior-file", args.constraints.prior_file});
   if (Status s = CheckOutputPaths(inputs, {{"-o", args.output}}); !s.ok()) {
     return Fail(cmd, s);
   }
@@ -68,6 +71,7 @@ int RunCompare(const CompareArgs& args) {
   request.model_options = *options;
   request.input = args.input;
   request.positions = args.positions;
+  request.constraints = args.constraints;
   for (const std::string& name : args.methods) {
     Result<Method> m = ParseMethod(name);
     if (!m.ok()) return Fail(cmd, m.status());
@@ -144,7 +148,18 @@ void AddCompareCommand(CLI::App& app, const CommandLine& line, Action* run) {
                   "(CSV device,x,y[,z], anchors), scored against the truth "
                   "it does not see")
       ->expected(1)
+      ->allow_extra_args(false)
       ->take_all();
+  cmd->add_option("--hold", args->constraints.hold_specs,
+                  "hold DEVICE[:PARAMETER][=VALUE] in every method's fits "
+                  "(DEVICE '*' = all devices), as for fit");
+  cmd->add_option("--hold-file", args->constraints.hold_file,
+                  "CSV of parameters to hold: device,parameter[,value]");
+  cmd->add_option("--prior", args->constraints.prior_specs,
+                  "Gaussian prior DEVICE:PARAMETER=MEAN,SIGMA in every "
+                  "method's fits (DEVICE '*' = all devices), as for fit");
+  cmd->add_option("--prior-file", args->constraints.prior_file,
+                  "CSV of priors: device,parameter,mean,sigma");
   cmd->add_option("--folds", args->folds,
                   "k for k-fold held-out evaluation (0: none); event models "
                   "also blocked or blocked:K (contiguous blocks of events)")

@@ -1,6 +1,7 @@
 // Model::ReferenceSlopes by central differences: every row's residual
-// (prediction − target) at reference ± h, with the rows' references moved
-// together (a row's residual depends on its own reference only).
+// (prediction − target) at reference ± h, h = 1e-6·|reference|, with the
+// rows' references moved together (a row's residual depends on its own
+// reference only).
 #include <cmath>
 #include <vector>
 
@@ -43,7 +44,8 @@ Status Model::ReferenceSlopes(const PairObservations& observations,
   for (int side = 0; side < 2; ++side) {
     for (size_t i = 0; i < step.size(); ++i) {
       const double d = observations.reference[i];
-      step[i] = 1e-6 * (1 + std::abs(d));
+      // Relative to the reference, so that d − h stays on its side of 0.
+      step[i] = d != 0 ? 1e-6 * std::abs(d) : 1e-6;
       moved.reference[i] = side == 0 ? d + step[i] : d - step[i];
     }
     if (Status s = Linearize(moved, at, &rows); !s.ok()) return s;

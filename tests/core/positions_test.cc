@@ -73,8 +73,8 @@ TEST(Positions, WrittenEstimatesReadBackAsAnchors) {
             "a,0,0,0,0,anchor\n"
             "\"b,c\",1.5,-2,0.25,0.5,estimated\n"
             "lost,,,,,unidentified\n");
-  // Without the unidentified row it reads back as anchors.
-  Result<KnownPositions> back = Parse(csv.substr(0, csv.find("lost,")));
+  // It reads back as anchors; the unidentified device is left out.
+  Result<KnownPositions> back = Parse(csv);
   ASSERT_TRUE(back.ok()) << back.status().message();
   EXPECT_EQ(back->device, (std::vector<std::string>{"a", "b,c"}));
   EXPECT_EQ(back->coordinates, (std::vector<double>{0, 0, 1.5, -2}));

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "macrocal/calibration.h"
+#include "macrocal/constraints.h"
 #include "macrocal/metrics.h"
 #include "macrocal/progress.h"
 #include "macrocal/registry.h"
@@ -33,6 +34,9 @@ struct CompareRequest {
   // localisation with its known positions (comparison.h).
   std::vector<std::string> positions;
   CalibrationOptions calibration;  // method ignored
+  // Holds and priors for every method's fits (constraints.h), e.g. a prior
+  // on the gains of a localisation (--positions).
+  ConstraintSources constraints;
   // Told of the reading; may be null (the folds' fits report nothing).
   ProgressSink* progress = nullptr;
   int folds = 5;         // 0: no held-out evaluation

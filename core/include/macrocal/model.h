@@ -168,7 +168,7 @@ class Model {
   // ∂residual_i/∂reference_i of every row at `at` (residual = prediction −
   // target, both of which may depend on the reference), for joint
   // localisation. Default: central differences of Linearize, with a step
-  // of 1e-6·(1 + |reference|); a model that knows it exactly overrides it.
+  // of 1e-6·|reference|; a model that knows it exactly overrides it.
   virtual Status ReferenceSlopes(const PairObservations& observations,
                                  const ParameterValues& at,
                                  std::vector<double>* slopes) const;

@@ -6,7 +6,9 @@
 // unit of the observations (the unit of their `truth`), any origin and
 // orientation. Other columns are ignored, so a file written by
 // `--positions-out` (which adds sigma_x, ... and status) reads back as
-// anchors. Every problem names file:line:column: a missing column, a
+// anchors (its rows with status "unidentified", which have no coordinates,
+// are skipped; the estimated ones become anchors). Every problem names
+// file:line:column: a missing column, a
 // device id that is not valid, a device listed twice, a coordinate that is
 // empty or not a finite number within ±1e150.
 #ifndef MACROCAL_POSITIONS_H_

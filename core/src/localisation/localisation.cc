@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <set>
 #include <utility>
 
 #include "localisation/geometry_checks.h"
@@ -279,13 +280,18 @@ Result<LocalisationResult> CalibrateWithPositions(
     notes.push_back(std::move(note));
   }
   {
+    // Free unknowns per device: one per group of tied slots, none for
+    // fixed or network-wide (shared) slots.
     const ParameterConstraints c = model.constraints();
-    int unknowns =
-        dim + model.num_parameters() -
-        static_cast<int>(c.fixed_slots.size() + c.shared_slots.size());
-    for (const std::vector<int>& group : c.tied_slots) {
-      unknowns -= static_cast<int>(group.size()) - 1;
+    std::vector<int> group(static_cast<size_t>(model.num_parameters()));
+    for (int s = 0; s < model.num_parameters(); ++s) group[s] = s;
+    for (const std::vector<int>& tied : c.tied_slots) {
+      for (int s : tied) group[s] = tied.front();
     }
+    std::set<int> free_groups(group.begin(), group.end());
+    for (int s : c.fixed_slots) free_groups.erase(group[s]);
+    for (int s : c.shared_slots) free_groups.erase(group[s]);
+    const int unknowns = dim + static_cast<int>(free_groups.size());
     for (std::string& note :
          localisation_internal::RedundancyNotes(obs, dim, anchor, unknowns)) {
       notes.push_back(std::move(note));
@@ -318,6 +324,19 @@ Result<LocalisationResult> CalibrateWithPositions(
                                  std::move(start_position),
                                  std::move(start_values));
   CalibrationOptions fit_options = options;
+  // A hold of a whole device ("DEV", "*") means its calibration
+  // parameters, not its position.
+  std::vector<HeldParameter> holds;
+  for (const HeldParameter& h : options.hold) {
+    if (!h.parameter.empty()) {
+      holds.push_back(h);
+      continue;
+    }
+    for (const ParameterSpec& s : model.parameters()) {
+      holds.push_back(HeldParameter{h.device, s.name, h.value});
+    }
+  }
+  fit_options.hold = std::move(holds);
   for (int32_t d = 0; d < n; ++d) {
     if (!std::isfinite(anchor[static_cast<size_t>(d) * dim])) continue;
     for (int a = 0; a < dim; ++a) {

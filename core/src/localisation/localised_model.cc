@@ -1,5 +1,6 @@
 #include "localisation/localised_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -8,6 +9,14 @@ namespace macrocal::localisation_internal {
 namespace {
 
 constexpr const char* kAxes[3] = {"x", "y", "z"};
+constexpr double kMinimumDistance = 1e-9;
+
+// Slots InitialValues leaves alone: held by the user (or the anchors) or
+// by the model's options.
+bool Kept(const ParameterValues& v, int32_t d, int slot) {
+  const ParameterStatus s = v.status(d, slot);
+  return s == ParameterStatus::kAnchored || s == ParameterStatus::kFixed;
+}
 
 }  // namespace
 
@@ -63,7 +72,9 @@ std::vector<double> LocalisedModel::Distances(
           coordinate(obs.source[i], a) - coordinate(obs.target[i], a);
       sum += delta * delta;
     }
-    d[i] = std::sqrt(sum);
+    // Coincident positions: a tiny distance instead of 0, which models
+    // of distance (a logarithm) refuse.
+    d[i] = std::max(std::sqrt(sum), kMinimumDistance);
   }
   return d;
 }
@@ -147,9 +158,11 @@ Status LocalisedModel::InitialValues(const PairObservations& /*obs*/,
                                      ParameterValues* values) const {
   for (int32_t d = 0; d < values->num_devices(); ++d) {
     for (int a = 0; a < dim_; ++a) {
+      if (Kept(*values, d, a)) continue;
       values->value(d, a) = start_[static_cast<size_t>(d) * dim_ + a];
     }
     for (int s = 0; s < inner_.num_parameters(); ++s) {
+      if (Kept(*values, d, s + dim_)) continue;
       values->value(d, s + dim_) = start_values_.value(d, s);
     }
   }

@@ -46,8 +46,15 @@ Result<KnownPositions> ParsePositions(const CsvTable& table) {
     }
   }
   out.dimension = columns[3] >= 0 ? 3 : 2;
+  const int status_column = table.ColumnIndex("status");
   std::unordered_map<std::string, int64_t> first_line;
   for (int64_t r = 0; r < table.num_rows(); ++r) {
+    // A file from --positions-out: devices it could not place are no
+    // anchors.
+    if (status_column >= 0 && table.Field(r, status_column) ==
+                                  ToString(PositionStatus::kUnidentified)) {
+      continue;
+    }
     const std::string_view id = table.Field(r, columns[0]);
     if (const char* why = InvalidDeviceId(id)) {
       return InvalidInput(table.Where(r, columns[0]) + ": device id " +

@@ -94,51 +94,56 @@ std::vector<double> MultilaterationStart(const std::vector<PairDistance>& pairs,
       queue.push({++placed_neighbours[nb.device], -nb.device});
     }
   };
+  // Next to its placed neighbours, at its mean range in a direction fixed
+  // by its index (the refinement moves it).
+  auto place_near_neighbours = [&](int32_t e) {
+    double centre[3] = {0, 0, 0}, range = 0, p[3];
+    int m = 0;
+    for (const Neighbour& nb : adj[e]) {
+      if (!Placed(pos, dim, nb.device)) continue;
+      for (int k = 0; k < dim; ++k)
+        centre[k] += pos[static_cast<size_t>(nb.device) * dim + k];
+      range += nb.distance;
+      ++m;
+    }
+    if (m == 0) return false;
+    const double angle = 2.399963229728653 * e;  // golden angle
+    const double direction[3] = {std::cos(angle), std::sin(angle),
+                                 std::cos(0.5 * angle)};
+    for (int k = 0; k < dim; ++k)
+      p[k] = centre[k] / m + range / m * direction[k];
+    place(e, p);
+    return true;
+  };
   std::vector<uint8_t> tried(static_cast<size_t>(n), 0);
-  while (!queue.empty()) {
-    const auto [count, minus_d] = queue.top();
-    queue.pop();
-    const int32_t d = -minus_d;
-    if (Placed(pos, dim, d) || count != placed_neighbours[d]) continue;
-    std::vector<Neighbour> placed;
-    for (const Neighbour& nb : adj[d]) {
-      if (Placed(pos, dim, nb.device)) placed.push_back(nb);
+  while (true) {
+    while (!queue.empty()) {
+      const auto [count, minus_d] = queue.top();
+      queue.pop();
+      const int32_t d = -minus_d;
+      if (Placed(pos, dim, d) || count != placed_neighbours[d]) continue;
+      std::vector<Neighbour> placed;
+      for (const Neighbour& nb : adj[d]) {
+        if (Placed(pos, dim, nb.device)) placed.push_back(nb);
+      }
+      double p[3];
+      if (count >= dim + 1 && Multilaterate(placed, pos, dim, p)) {
+        place(d, p);
+      } else if (!tried[d]) {
+        tried[d] = 1;
+        deferred.push_back(d);
+      }
     }
-    double p[3];
-    if (count >= dim + 1 && Multilaterate(placed, pos, dim, p)) {
-      place(d, p);
-      continue;
-    }
-    if (!tried[d]) {
-      tried[d] = 1;
-      deferred.push_back(d);
-    }
-    if (queue.empty()) {
-      // Nothing left with enough placed neighbours: place the first
-      // deferred device next to its placed neighbours, at its mean range in
-      // a direction fixed by its index (the refinement moves it).
-      while (!deferred.empty() && Placed(pos, dim, deferred.front()))
-        deferred.erase(deferred.begin());
-      if (deferred.empty()) break;
+    // Nothing left with enough placed neighbours: the first deferred device
+    // that is still unplaced goes next to its neighbours, which may let
+    // others be multilaterated.
+    bool placed_one = false;
+    while (!deferred.empty() && !placed_one) {
       const int32_t e = deferred.front();
       deferred.erase(deferred.begin());
-      double centre[3] = {0, 0, 0}, range = 0;
-      int m = 0;
-      for (const Neighbour& nb : adj[e]) {
-        if (!Placed(pos, dim, nb.device)) continue;
-        for (int k = 0; k < dim; ++k)
-          centre[k] += pos[static_cast<size_t>(nb.device) * dim + k];
-        range += nb.distance;
-        ++m;
-      }
-      if (m == 0) continue;
-      const double angle = 2.399963229728653 * e;  // golden angle
-      const double direction[3] = {std::cos(angle), std::sin(angle),
-                                   std::cos(0.5 * angle)};
-      for (int k = 0; k < dim; ++k)
-        p[k] = centre[k] / m + range / m * direction[k];
-      place(e, p);
+      if (!Placed(pos, dim, e)) placed_one = place_near_neighbours(e);
     }
+    if (!placed_one) break;
   }
   return pos;
 }
@@ -316,6 +321,9 @@ double RefinePositions(const std::vector<PairDistance>& pairs, int dim,
   options.minimizer_progress_to_stdout = false;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
+  if (!summary.IsSolutionUsable() || !(summary.final_cost >= 0)) {
+    return std::numeric_limits<double>::infinity();
+  }
   return 2 * summary.final_cost;
 }
 
@@ -363,7 +371,14 @@ Result<StartPositions> FindStartPositions(
   mds.position = known;
   bool mds_done = true;
   for (const std::vector<int32_t>& c : components) {
-    if (c.size() < 2) continue;
+    int32_t to_place = 0;
+    for (int32_t d : c)
+      to_place += !std::isfinite(known[static_cast<size_t>(d) * dim]);
+    if (to_place == 0) continue;
+    if (c.size() <= static_cast<size_t>(dim)) {
+      mds_done = false;  // too few devices for a D-dimensional embedding
+      continue;
+    }
     if (c.size() > static_cast<size_t>(kMaxMdsDevices)) {
       mds_done = false;
       continue;

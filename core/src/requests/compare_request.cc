@@ -158,6 +158,12 @@ Result<CompareOutcome> Compare(const Registry& registry,
   Result<Dataset> data = ReadDataset(*model, request.input, read);
   if (!data.ok()) return data.status();
   out.input_rows = data->size();
+  CalibrationOptions calibration = request.calibration;
+  if (Status s = AddConstraints(request.constraints, *model, data->devices(),
+                                &calibration);
+      !s.ok()) {
+    return s;
+  }
   out.devices = data->devices().size();
   // The plugin's fold rule (the registry checked it fits the kind).
   if (model->plugin->split == SplitRule::kDirectedPair) {
@@ -175,7 +181,7 @@ Result<CompareOutcome> Compare(const Registry& registry,
     out.model_options = model->model_options();
     ComparisonOptions copt;
     copt.methods = methods;
-    copt.calibration = request.calibration;
+    copt.calibration = calibration;
     copt.folds = request.folds;
     copt.seed = request.seed;
     for (const std::string& file : request.positions) {
@@ -218,7 +224,7 @@ Result<CompareOutcome> Compare(const Registry& registry,
   out.events = data->events.num_events();
   EventComparisonOptions eopt;
   eopt.methods = methods;
-  eopt.calibration = request.calibration;
+  eopt.calibration = calibration;
   eopt.folds = request.folds;
   eopt.blocked = request.blocked;
   eopt.seed = request.seed;

@@ -195,6 +195,26 @@ TEST(TofLocalisation, ADeviceWithOnePartnerIsNotPlaced) {
   EXPECT_EQ(ExpectPositions(rest, r->positions, 1e-6), 27);
 }
 
+TEST(TofLocalisation, AWholeDeviceHoldHoldsItsCalibrationNotItsPosition) {
+  const Network n = Simulate(Layout::kCalamari);
+  const std::unique_ptr<Model> tof = Tof();
+  CalibrationOptions options;
+  // n9 held at its defaults, n0 (an anchor) too: both keep their positions.
+  options.hold.push_back(HeldParameter{"n9", "", std::nan("")});
+  options.hold.push_back(HeldParameter{"n0", "", std::nan("")});
+  Result<LocalisationResult> r = CalibrateWithPositions(
+      *tof, n.obs, Anchors(n.sim, {0, 7, 24, 31}), options);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const int32_t n9 = n.obs.devices.Find("n9");
+  EXPECT_EQ(r->positions.status[n9], PositionStatus::kEstimated);
+  EXPECT_GT(r->positions.position[2 * n9], 10.0);  // not pinned at 0
+  for (int s = 0; s < tof->num_parameters(); ++s) {
+    EXPECT_EQ(r->calibration.values.status(n9, s), ParameterStatus::kAnchored);
+    EXPECT_EQ(r->calibration.values.value(n9, s),
+              tof->parameters()[s].default_value);
+  }
+}
+
 TEST(TofLocalisation, RefusesOtherMethodsAndModelsWithoutDistances) {
   const Network n = Simulate(Layout::kCalamari);
   const std::unique_ptr<Model> tof = Tof();
