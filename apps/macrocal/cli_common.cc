@@ -25,7 +25,13 @@ int Fail(const std::string& command, const Status& status) {
   std::cerr << "macrocal " << command << ": error: " << status.message()
             << "\n";
   // The library names remedies in its own terms; here are the flags.
-  if (status.code() == StatusCode::kUnidentifiable) {
+  if (status.code() == StatusCode::kUnidentifiable &&
+      status.message().rfind("positions: ", 0) == 0) {
+    // The geometry of a localisation: no hold or prior of a calibration
+    // parameter fixes it.
+    std::cerr << "macrocal " << command
+              << ": hint: list more anchors in the --positions file\n";
+  } else if (status.code() == StatusCode::kUnidentifiable) {
     std::cerr << "macrocal " << command
               << ": hint: hold a parameter with --hold DEVICE:PARAMETER=VALUE "
                  "(or --hold-file), or give a prior with --prior "

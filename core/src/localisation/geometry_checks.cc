@@ -78,7 +78,8 @@ Status CheckAnchors(const std::vector<std::vector<int32_t>>& components,
             " devices with " + devices.name(c.front()) + " " + what +
             ", so the positions of its " +
             std::to_string(c.size() - anchors.size()) +
-            " other devices are not determined; " + std::to_string(dim) +
+            (anchors.empty() ? " devices" : " other devices") +
+            " are not determined; " + std::to_string(dim) +
             "-D localisation needs " + need +
             " in every connected component (add them to the positions file)",
         names);
@@ -240,7 +241,7 @@ std::vector<std::string> RedundancyNotes(const PairObservations& obs, int dim,
           " unknowns (coordinates and calibration parameters): nothing in "
           "the data checks their positions, which noise can move far "
           "whatever their σ says; more partners, or priors on their "
-          "parameters, would"};
+          "parameters, would help"};
 }
 
 }  // namespace macrocal::localisation_internal

@@ -1,5 +1,6 @@
 #include "macrocal/localisation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -18,6 +19,8 @@ using localisation_internal::LocalisedModel;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr const char* kAxes[3] = {"x", "y", "z"};
+// Rounds of calibration and positions in turn, per method.
+constexpr int kMaxRounds = 50;
 
 // The fit of the localised model in terms of the wrapped model's slots.
 CalibrationResult InnerResult(const LocalisedModel& model,
@@ -97,7 +100,6 @@ int AlternateFromStart(const Model& model, const PairObservations& obs,
                        int dim, const std::vector<double>& anchor,
                        std::vector<double>* position, double* cost,
                        ParameterValues* calibration) {
-  constexpr int kMaxRounds = 50;
   constexpr double kRelativeDecrease = 1e-6;
   CalibrationOptions alternate = options;
   alternate.method = method;
@@ -151,12 +153,14 @@ int AlternateFromStart(const Model& model, const PairObservations& obs,
 // The start's calibration: the model fitted by the uniform method (one
 // value per parameter for every device) to the rows between two anchors,
 // whose distance is known, and given to every device; the defaults when
-// fewer than 3 such rows are there or the fit fails.
+// fewer than 3 such rows are there or the fit fails. `unit_note` gets a
+// warning when those distances and the uncalibrated readings differ by a
+// factor over 5 (the positions are likely in another unit).
 ParameterValues AnchorCalibration(const Model& model,
                                   const PairObservations& obs,
                                   const CalibrationOptions& options, int dim,
                                   const std::vector<double>& anchor,
-                                  std::string* note) {
+                                  std::string* note, std::string* unit_note) {
   const int32_t n = obs.devices.size();
   ParameterValues values = DefaultValues(model, n);
   PairObservations between = obs;
@@ -181,6 +185,31 @@ ParameterValues AnchorCalibration(const Model& model,
   *note = "positions: the start uses the uncalibrated distances (" +
           std::to_string(rows) +
           " rows between anchors, fewer than 3 for a uniform calibration)";
+  if (rows == 0) return values;
+  // The anchors' distances against the uncalibrated readings: a median
+  // ratio far from 1 is most likely positions in another unit.
+  {
+    const std::vector<double> raw = model.Calibrate(obs, values);
+    std::vector<double> ratio;
+    for (int64_t i = 0; i < obs.size(); ++i) {
+      if (keep[i] && raw[i] > 0 && std::isfinite(raw[i]))
+        ratio.push_back(between.reference[i] / raw[i]);
+    }
+    if (!ratio.empty()) {
+      std::nth_element(ratio.begin(), ratio.begin() + ratio.size() / 2,
+                       ratio.end());
+      const double median = ratio[ratio.size() / 2];
+      if (!(median > 0.2 && median < 5)) {
+        *unit_note =
+            "positions: the distances between the anchors are about " +
+            FormatSignificant(median, 3) + " times their uncalibrated " +
+            "readings (median over " + std::to_string(ratio.size()) +
+            " rows): check that the positions file is in the unit of the "
+            "truth (" +
+            model.calibrated_unit() + ")";
+      }
+    }
+  }
   if (rows < 3) return values;
   CalibrationOptions uniform = options;
   uniform.method = Method::kUniform;
@@ -246,32 +275,39 @@ Result<LocalisationResult> CalibrateWithPositions(
       anchor[static_cast<size_t>(d) * dim + a] = known.coordinate(i, a);
     }
   }
+  if (known.size() == 0) {
+    return InvalidArgument(known.name + ": the positions file lists no device");
+  }
   if (anchors == 0) {
     return InvalidArgument(known.name + ": none of its " +
                            std::to_string(known.size()) +
                            " devices is in the observations");
   }
+  const std::string left_out =
+      unused == 0 ? std::string()
+                  : std::to_string(unused) + " device(s) of " + known.name +
+                        " are in no observation and were left out (" +
+                        unused_names + (unused > 5 ? ", ..." : "") + ")";
   const ObservationGraph graph(obs);
   const std::vector<std::vector<int32_t>> components = graph.Components();
   if (Status s = localisation_internal::CheckAnchors(components, obs.devices,
                                                      dim, anchor);
       !s.ok()) {
-    return s;
+    // A mistyped anchor id is a likely cause: say which were left out.
+    if (left_out.empty()) return s;
+    return Status(s.code(), s.message() + "; " + left_out, s.devices());
   }
   notes.push_back("positions: " + std::to_string(anchors) + " anchors from " +
                   known.name + ", " + std::to_string(n - anchors) +
                   " devices to place, " + std::to_string(dim) +
                   "-D, in the unit of the truth (" + model.calibrated_unit() +
                   "); the truth column is not used");
-  if (unused > 0) {
-    notes.push_back("positions: " + std::to_string(unused) + " device(s) of " +
-                    known.name + " are in no observation and were left out (" +
-                    unused_names + (unused > 5 ? ", ..." : "") + ")");
-  }
-  std::string calibration_note;
-  ParameterValues start_values =
-      AnchorCalibration(model, obs, options, dim, anchor, &calibration_note);
+  if (!left_out.empty()) notes.push_back("positions: " + left_out);
+  std::string calibration_note, unit_note;
+  ParameterValues start_values = AnchorCalibration(
+      model, obs, options, dim, anchor, &calibration_note, &unit_note);
   notes.push_back(calibration_note);
+  if (!unit_note.empty()) notes.push_back(unit_note);
   const std::vector<localisation_internal::PairDistance> pairs =
       localisation_internal::PairMeanDistances(
           obs, model.Calibrate(obs, start_values));
@@ -311,10 +347,13 @@ Result<LocalisationResult> CalibrateWithPositions(
   const int joint_rounds =
       AlternateFromStart(model, obs, options, Method::kJoint, dim, anchor,
                          &start_position, &cost, &start_values);
+  const auto rounds = [](int r) {
+    return std::to_string(r) + (r == kMaxRounds ? " (the limit)" : "");
+  };
   notes.push_back(
       "positions: then calibration and positions in turn, " +
-      std::to_string(uniform_rounds) +
-      " round(s) with the uniform method and " + std::to_string(joint_rounds) +
+      rounds(uniform_rounds) + " round(s) with the uniform method and " +
+      rounds(joint_rounds) +
       " with the joint method; sum of squared calibrated range misfits " +
       FormatSignificant(cost, 4) + ", before the joint fit of both");
   for (double& p : start_position) {

@@ -17,8 +17,6 @@
 namespace macrocal::localisation_internal {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
 struct Neighbour {
   int32_t device;
   double distance;
@@ -273,8 +271,8 @@ Result<StartPositions> FindStartPositions(
                          std::to_string(kMaxMdsDevices) +
                          " devices, or is joined only through pairs without "
                          "a distance)";
+  double mds_affine[2] = {1, 0};
   if (mds_done) {
-    double mds_affine[2] = {1, 0};
     mds.cost = RefinePositions(pairs, dim, known, &mds.position, mds_affine);
     mds_text = "MDS " + FormatSignificant(mds.cost, 4);
   }
@@ -285,6 +283,17 @@ Result<StartPositions> FindStartPositions(
       ", refined by Levenberg-Marquardt; "
       "sum of squared range misfits after refinement: multilateration " +
       FormatSignificant(lateration.cost, 4) + ", " + mds_text);
+  // The anchors set the scale: a map of the ranges far from 1 is most
+  // likely positions in another unit than the truth.
+  const double scale = &best == &mds ? mds_affine[0] : lateration_affine[0];
+  if (!(scale > 0.2 && scale < 5)) {
+    best.notes.push_back(
+        "positions: the distances between the positions are about " +
+        FormatSignificant(scale, 3) +
+        " times the readings' distances (the start's fit of one scale to "
+        "all ranges): check that the positions file is in the unit of the "
+        "truth");
+  }
   return std::move(best);
 }
 

@@ -215,6 +215,40 @@ TEST(TofLocalisation, AWholeDeviceHoldHoldsItsCalibrationNotItsPosition) {
   }
 }
 
+TEST(TofLocalisation, AnchorsInAnotherUnitGetANote) {
+  // Positions in metres for readings in cm: the fit runs, with a note.
+  const Network n = Simulate(Layout::kCalamari);
+  const std::unique_ptr<Model> tof = Tof();
+  KnownPositions metres = Anchors(n.sim, {0, 7, 24, 31});
+  for (double& c : metres.coordinates) c /= 100;
+  Result<LocalisationResult> r =
+      CalibrateWithPositions(*tof, n.obs, metres, CalibrationOptions());
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(HasNote(r->calibration,
+                      "check that the positions file is in the unit of the "
+                      "truth"));
+  // In the right unit, no such note.
+  r = CalibrateWithPositions(*tof, n.obs, Anchors(n.sim, {0, 7, 24, 31}),
+                             CalibrationOptions());
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(HasNote(r->calibration, "check that the positions file"));
+}
+
+TEST(TofLocalisation, AMistypedAnchorIsNamedWhenTheRestDoNotSuffice) {
+  const Network n = Simulate(Layout::kCalamari);
+  const std::unique_ptr<Model> tof = Tof();
+  KnownPositions k = Anchors(n.sim, {0, 7, 24});
+  k.device[2] = "n99";
+  Result<LocalisationResult> r =
+      CalibrateWithPositions(*tof, n.obs, k, CalibrationOptions());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find(
+                "1 device(s) of anchors.csv are in no observation and were "
+                "left out (n99)"),
+            std::string::npos)
+      << r.status().message();
+}
+
 TEST(TofLocalisation, RefusesOtherMethodsAndModelsWithoutDistances) {
   const Network n = Simulate(Layout::kCalamari);
   const std::unique_ptr<Model> tof = Tof();
