@@ -92,9 +92,11 @@ int RunFit(const FitArgs& args) {
   request.keep_input_rows = !args.residuals.empty();
   request.positions = args.positions;
   if (!args.positions_out.empty() && args.positions.empty()) {
-    return Fail(cmd, InvalidArgument(
-        "--positions-out needs --positions: it writes the positions that a "
-        "fit with --positions estimates"));
+    return Fail(
+        cmd,
+        InvalidArgument(
+            "--positions-out needs --positions: it writes the positions that a "
+            "fit with --positions estimates"));
   }
   if (*aggregation != Aggregation::kNone && !args.residuals.empty()) {
     return Fail(cmd, InvalidArgument("--residuals lists input rows; it cannot "
