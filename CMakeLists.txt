@@ -9,8 +9,20 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(MACROCAL_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(MACROCAL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+# As a subproject (add_subdirectory, FetchContent) macrocal builds only its
+# libraries: the program, the tests, the benchmarks and the examples are on by
+# default only when it is the top-level project.
+option(MACROCAL_BUILD_CLI "Build the macrocal program (needs CLI11)" ${PROJECT_IS_TOP_LEVEL})
+option(MACROCAL_BUILD_TESTS "Build the GoogleTest suite (needs the program)" ${PROJECT_IS_TOP_LEVEL})
+option(MACROCAL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${PROJECT_IS_TOP_LEVEL})
+option(MACROCAL_BUILD_EXAMPLES "Build the example programs of examples/library" ${PROJECT_IS_TOP_LEVEL})
+# Shared libraries: an installed macrocal is found with find_package and
+# needs none of its private dependencies' headers or CMake files (CHOLMOD,
+# hypre, Ipopt, Ceres stay behind the library); the Python module links them.
+option(BUILD_SHARED_LIBS "Build macrocal's libraries as shared libraries" ON)
+if(MACROCAL_BUILD_TESTS AND NOT MACROCAL_BUILD_CLI)
+  message(FATAL_ERROR "MACROCAL_BUILD_TESTS=ON needs MACROCAL_BUILD_CLI=ON (the tests run the program)")
+endif()
 option(MACROCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MACROCAL_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang only)" OFF)
 
@@ -42,7 +54,9 @@ endif()
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED COMPONENTS graph)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(CLI11 REQUIRED)
+if(MACROCAL_BUILD_CLI)
+  find_package(CLI11 REQUIRED)
+endif()
 find_package(Threads REQUIRED)
 # BLAS and LAPACK (OpenBLAS as libblas.so.3/liblapack.so.3): the dense
 # kernels of the supernodal selected inversion; CHOLMOD uses the same.
@@ -87,10 +101,20 @@ add_library(macrocal_ceres INTERFACE IMPORTED)
 target_include_directories(macrocal_ceres SYSTEM INTERFACE ${CERES_INCLUDE_DIR})
 target_link_libraries(macrocal_ceres INTERFACE ${CERES_LIBRARY} ${GLOG_LIBRARY})
 
+include(GNUInstallDirs)
+# The installed program and libraries find macrocal's own libraries beside
+# them (lib/ next to bin/), wherever the tree is installed.
+set(CMAKE_INSTALL_RPATH "$ORIGIN;$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+
 add_subdirectory(core)
 add_subdirectory(plugins)
-add_subdirectory(apps)
-add_subdirectory(examples)
+if(MACROCAL_BUILD_CLI)
+  add_subdirectory(apps)
+endif()
+if(MACROCAL_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+include(cmake/MacrocalInstall.cmake)
 
 if(MACROCAL_BUILD_TESTS)
   enable_testing()

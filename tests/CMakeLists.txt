@@ -94,3 +94,21 @@ endif()
 
 # The command line as a library: apps tests register test-only plugins.
 target_link_libraries(apps_tests PRIVATE macrocal::cli)
+
+# examples/library: each program checks its own result against the
+# simulation's truth (exit 1 otherwise); and the same programs built as a
+# separate project against an installed macrocal (not under the sanitizers:
+# that project is built without them).
+if(MACROCAL_BUILD_EXAMPLES)
+  foreach(example calibrate_tof_testbed synchronise_clocks calibrate_temperature_array)
+    add_test(NAME examples.${example} COMMAND ${example})
+    set_tests_properties(examples.${example} PROPERTIES LABELS examples)
+  endforeach()
+  if(NOT MACROCAL_SANITIZE AND NOT MACROCAL_FUZZ)
+    add_test(NAME examples.install_consumer
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/examples/install_consumer_test.sh
+                     ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+                     ${CMAKE_CURRENT_BINARY_DIR}/install_consumer)
+    set_tests_properties(examples.install_consumer PROPERTIES LABELS examples TIMEOUT 600)
+  endif()
+endif()

@@ -55,6 +55,7 @@ int RunCli(int argc, char** argv, const Registry& registry) {
     AddCompareCommand(app, line, &run);
     AddFaultsCommand(app, line, &run);
     AddModelsCommand(app, line, &run);
+    AddReportCommand(app, line, &run);
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);

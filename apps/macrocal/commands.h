@@ -27,6 +27,7 @@ void AddApplyCommand(CLI::App& app, const CommandLine& line, Action* run);
 void AddCompareCommand(CLI::App& app, const CommandLine& line, Action* run);
 void AddModelsCommand(CLI::App& app, const CommandLine& line, Action* run);
 void AddFaultsCommand(CLI::App& app, const CommandLine& line, Action* run);
+void AddReportCommand(CLI::App& app, const CommandLine& line, Action* run);
 
 }  // namespace macrocal::cli
 
