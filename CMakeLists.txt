@@ -99,3 +99,5 @@ endif()
 if(MACROCAL_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+# The API reference (target doc, test label "doc"), when Doxygen is found.
+add_subdirectory(docs)

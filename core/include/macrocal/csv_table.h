@@ -134,7 +134,7 @@ Result<double> ParseFiniteDouble(std::string_view text,
 // (or must round a value beyond double range).
 bool TryParseFiniteDouble(std::string_view text, double* value);
 
-// Quotes a field for CSV output when it contains ',', '"', '\r' or '\n'.
+// Quotes a field for CSV output when it contains `,`, `"`, `\r` or `\n`.
 std::string CsvEscape(std::string_view field);
 
 }  // namespace macrocal

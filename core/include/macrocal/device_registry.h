@@ -22,7 +22,7 @@ namespace macrocal {
 // NUL byte", ...), or nullptr when it can.
 const char* InvalidDeviceId(std::string_view id);
 // `text` quoted for a message, bytes that are not printable ASCII written as
-// \xNN (at most 64 bytes shown).
+// `\xNN` (at most 64 bytes shown).
 std::string QuotedForMessage(std::string_view text);
 
 class DeviceRegistry {
