@@ -94,3 +94,12 @@ endif()
 
 # The command line as a library: apps tests register test-only plugins.
 target_link_libraries(apps_tests PRIVATE macrocal::cli)
+
+# The documentation's links and paths (README.md, docs/, the READMEs): every
+# relative link and repository path resolves, and no page names a path users
+# do not have. Python's standard library only; Debian's python3 first.
+find_program(MACROCAL_DOC_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(MACROCAL_DOC_PYTHON NAMES python3 REQUIRED)
+add_test(NAME docs_links
+  COMMAND ${MACROCAL_DOC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/docs/links_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs_links PROPERTIES LABELS "doc")
