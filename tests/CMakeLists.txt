@@ -103,3 +103,7 @@ find_program(MACROCAL_DOC_PYTHON NAMES python3 REQUIRED)
 add_test(NAME docs_links
   COMMAND ${MACROCAL_DOC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/docs/links_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs_links PROPERTIES LABELS "doc")
+# The reader of the headers' comments for the API reference (docs/api.md).
+add_test(NAME docs_doxygen_filter
+  COMMAND ${MACROCAL_DOC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/docs/doxygen_filter_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs_doxygen_filter PROPERTIES LABELS "doc")
