@@ -16,12 +16,18 @@ list(SORT plugin_headers)
 list(JOIN plugin_headers " \\\n                         " MACROCAL_DOC_PLUGIN_HEADERS)
 configure_file(api/Doxyfile.in "${CMAKE_CURRENT_BINARY_DIR}/Doxyfile" @ONLY)
 
-add_custom_target(doc
+# `macrocal_doc` always; `doc` too when macrocal is the top-level project
+# (as a subproject it leaves the name `doc` to its parent).
+add_custom_target(macrocal_doc
   COMMAND ${CMAKE_COMMAND} -E make_directory "${MACROCAL_DOC_OUTPUT}"
   COMMAND ${DOXYGEN_EXECUTABLE} "${CMAKE_CURRENT_BINARY_DIR}/Doxyfile"
   WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
   COMMENT "API reference: ${MACROCAL_DOC_OUTPUT}/html/index.html"
   VERBATIM)
+if(PROJECT_IS_TOP_LEVEL)
+  add_custom_target(doc)
+  add_dependencies(doc macrocal_doc)
+endif()
 
 if(MACROCAL_BUILD_TESTS)
   # The same configuration into a directory of its own, so that the test
