@@ -2,7 +2,8 @@
 # test-only plugins) and the `macrocal` program over the built-in ones.
 file(GLOB MACROCAL_CLI_SOURCES CONFIGURE_DEPENDS macrocal/*.cc)
 list(REMOVE_ITEM MACROCAL_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/macrocal/main.cc)
-add_library(macrocal_cli ${MACROCAL_CLI_SOURCES})
+# Static: it is part of the program (and of the apps tests), not installed.
+add_library(macrocal_cli STATIC ${MACROCAL_CLI_SOURCES})
 add_library(macrocal::cli ALIAS macrocal_cli)
 target_include_directories(macrocal_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/macrocal)
 target_compile_options(macrocal_cli PRIVATE ${MACROCAL_WARNINGS})

@@ -6,7 +6,7 @@
 //   build/release/examples/library/synchronise_clocks [seed]
 //
 // Exits 1 when a skew is off by more than 0.01 ppm (the joint fit's error is
-// ~1e-4 ppm at the simulator's 50 ns jitter).
+// ~1e-3 ppm at the simulator's 50 ns jitter).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>

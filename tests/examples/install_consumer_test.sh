@@ -25,7 +25,7 @@ if grep -E 'CHOLMOD|HYPRE|IPOPT|ceres|CLI11|Eigen' "$prefix/lib/cmake/macrocal/m
 fi
 # The installed program runs from its own libraries.
 "$prefix/bin/macrocal" --version
-ldd "$prefix/bin/macrocal" | grep -q "$prefix/lib/libmacrocal_core" \
+ldd "$prefix/bin/macrocal" | grep libmacrocal_core | grep -q "=> $prefix/" \
   || { echo "bin/macrocal does not load the installed libmacrocal_core"; ldd "$prefix/bin/macrocal"; exit 1; }
 
 # A separate project (unoptimised: quick to build).
@@ -34,7 +34,7 @@ cmake -S "$source_dir/examples/library" -B "$work/consumer" -G Ninja \
   || { cat "$work/configure.log"; exit 1; }
 cmake --build "$work/consumer"
 for example in calibrate_tof_testbed synchronise_clocks calibrate_temperature_array; do
-  ldd "$work/consumer/$example" | grep -q "$prefix/lib/libmacrocal" \
+  ldd "$work/consumer/$example" | grep libmacrocal_core | grep -q "=> $prefix/" \
     || { echo "$example does not load the installed libraries"; exit 1; }
   "$work/consumer/$example" > "$work/$example.out" \
     || { cat "$work/$example.out"; echo "$example failed"; exit 1; }
