@@ -31,9 +31,9 @@ int main(int argc, char** argv) {
   // The model takes its centre (the median reading) from the data.
   Result<std::unique_ptr<EventModel>> bare =
       temperature::TemperatureModel::Create(nlohmann::json::object());
-  Result<nlohmann::json> options =
-      bare.ok() ? (*bare)->OptionsFromData(readings)
-                : Result<nlohmann::json>(bare.status());
+  Result<nlohmann::json> options = bare.ok()
+                                       ? (*bare)->OptionsFromData(readings)
+                                       : Result<nlohmann::json>(bare.status());
   Result<std::unique_ptr<EventModel>> model =
       options.ok() ? temperature::TemperatureModel::Create(*options)
                    : Result<std::unique_ptr<EventModel>>(options.status());
@@ -51,14 +51,15 @@ int main(int argc, char** argv) {
     return 1;
   }
   const double rms = fit->calibration.statistics.rms_residual;
-  std::printf("%d sensors, %d instants: after calibration they agree to "
-              "%.3f °C RMS\n",
-              readings.devices.size(), fit->events_used, rms);
+  std::printf(
+      "%d sensors, %d instants: after calibration they agree to "
+      "%.3f °C RMS\n",
+      readings.devices.size(), fit->events_used, rms);
 
   // Truth: the stimulus is offset_i + gain_i · reading_i, so on s0's scale
   // sensor i's gain is gain_i / gain_0.
-  const int s0 = std::atoi(readings.devices.name(readings.devices.Find("s0"))
-                               .c_str() + 1);
+  const int s0 =
+      std::atoi(readings.devices.name(readings.devices.Find("s0")).c_str() + 1);
   double worst = 0;
   std::printf("sensor  gain      true\n");
   for (int32_t d = 0; d < readings.devices.size(); ++d) {

@@ -31,9 +31,9 @@ int main(int argc, char** argv) {
   // readings, which keeps offsets readable) from the data.
   Result<std::unique_ptr<EventModel>> bare =
       clock::ClockModel::Create(nlohmann::json::object());
-  Result<nlohmann::json> options =
-      bare.ok() ? (*bare)->OptionsFromData(receptions)
-                : Result<nlohmann::json>(bare.status());
+  Result<nlohmann::json> options = bare.ok()
+                                       ? (*bare)->OptionsFromData(receptions)
+                                       : Result<nlohmann::json>(bare.status());
   Result<std::unique_ptr<EventModel>> model =
       options.ok() ? clock::ClockModel::Create(*options)
                    : Result<std::unique_ptr<EventModel>>(options.status());
