@@ -1001,13 +1001,15 @@ def gather(params_path, data, compare=True, positions=None):
     """The pieces of a report from the package: params, observations, applied
     calibration, fault report and comparison."""
     params = _read_params(params_path)
+    observations = _read_csv(data) if isinstance(data, (str, os.PathLike)) else data
+    if isinstance(positions, (str, os.PathLike)):
+        positions = _read_csv(positions)
     import macrocal  # the package; imported here so the pure functions need only pandas
 
     for name in ("apply", "faults", "compare"):
         if not callable(getattr(macrocal, name, None)):
             raise ReportError("the macrocal package has no %s(): is it built and on "
                               "PYTHONPATH?" % name)
-    observations = _read_csv(data) if isinstance(data, (str, os.PathLike)) else data
     calibrated = macrocal.apply(params_path, data)
     faults = _json_of(macrocal.faults(data, params=params_path))
     comparison = None
@@ -1020,8 +1022,6 @@ def gather(params_path, data, compare=True, positions=None):
         if unit is not None:
             kwargs["unit"] = unit
         comparison = _json_of(macrocal.compare(data, model=model["name"], **kwargs))
-    if isinstance(positions, (str, os.PathLike)):
-        positions = _read_csv(positions)
     return params, observations, calibrated, faults, comparison, positions
 
 
