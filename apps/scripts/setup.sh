@@ -16,7 +16,10 @@ packages=(cmake ninja-build g++ pkg-config
   # The benchmarks' peers and plots (benchmarks/scale.py).
   python3-numpy python3-scipy python3-pandas python3-matplotlib
   # The fuzz harnesses (apps/scripts/fuzz.sh): clang with libFuzzer.
-  clang libclang-rt-14-dev)
+  clang libclang-rt-14-dev
+  # The HTML report (apps/python/macrocal/report.py): its tests run pytest and
+  # load the report in headless Chromium.
+  python3-pytest chromium)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

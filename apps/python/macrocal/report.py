@@ -462,7 +462,7 @@ def figure_estimates(pieces):
     """Per-device estimates with +-sigma bars, one panel per parameter."""
     p = pieces
     title = "Per-device estimates with \u00b1\u03c3"
-    order = sorted(p.devices, key=_natural_key)
+    order = sorted(p.devices, key=lambda d: (p.components.get(d, 0), _natural_key(d)))
     by_id = {str(d.get("id")): d for d in p.params["devices"]}
     names = [q["name"] for q in p.parameters]
     names = [n for n in names
@@ -474,6 +474,8 @@ def figure_estimates(pieces):
     fig = _new_figure(width, 0.5 + 1.9 * len(names))
     axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
     x = np.arange(n)
+    comps = [p.components.get(d, 0) for d in order]
+    boundaries = [i - 0.5 for i in range(1, n) if comps[i] != comps[i - 1]]
     for ax, name in zip(axes, names):
         unit = ""
         vals, sig, est = [], [], []
@@ -500,18 +502,21 @@ def figure_estimates(pieces):
             ax.legend(loc="best", frameon=False)
         ax.set_ylabel(name + (" [%s]" % unit if unit and unit != "1" else ""))
         ax.grid(True, axis="y", lw=0.3, alpha=0.5)
+        for b in boundaries:
+            ax.axvline(b, color="#555555", lw=0.8, ls=":")
     last = axes[-1]
     last.set_xlim(-0.7, n - 0.3)
     if n <= _MAX_LABELLED_DEVICES * 2:
         last.set_xticks(x)
-        last.set_xticklabels(order, rotation=90, fontsize=6 if n > 40 else 7)
+        last.set_xticklabels(order, rotation=90 if n > 12 else 0, fontsize=6 if n > 40 else 7)
     last.set_xlabel("device")
     fig.tight_layout(pad=0.4, h_pad=0.4)
     caption = (
         "Every device's estimate of each parameter with a bar of one standard error "
         "(%s), in the gauge of the fit (%s); flagged devices in red, hollow markers "
         "for values that were not estimated. Estimates are relative to the gauge: "
-        "compare devices within one component only." % (
+        "compare devices within one component only (devices are ordered by connected "
+        "component, dotted lines between components)." % (
             (p.fit.get("uncertainty") or {}).get("scale", "as in the parameter file"),
             (p.params.get("gauge") or {}).get("policy", "?")))
     return ReportFigure("estimates", title, caption, figure=fig)
@@ -651,12 +656,12 @@ def figure_network(pieces):
         for d, (x, y) in zip(order, xy):
             text = d
             if d in p.flagged:
-                text += " (" + ", ".join(
-                    "%s %s" % (f.get("role", ""), f.get("kind", "")) for f in p.flagged[d]) + ")"
-            ax.annotate(text, (x, y), xytext=(4, 4), textcoords="offset points",
-                        fontsize=7, color=_FLAG if d in p.flagged else "#333333", zorder=5)
+                text += "\n" + ", ".join(
+                    "%s %s" % (f.get("role", ""), f.get("kind", "")) for f in p.flagged[d])
+            ax.annotate(text, (x, y), xytext=(4, 3), textcoords="offset points",
+                        fontsize=7, va="bottom", linespacing=1.0, color=_FLAG if d in p.flagged else "#333333", zorder=5)
     ax.set_aspect("equal", adjustable="datalim")
-    ax.margins(0.08)
+    ax.margins(0.12, 0.1)
     ax.autoscale_view()
     ax.set_xticks([])
     ax.set_yticks([])
@@ -702,10 +707,20 @@ def figure_svg(figure):
         return buf.getvalue()
 
 
-def figure_png(figure, path, dpi=90):
-    """Writes a Figure as PNG (no software tag, so the same bytes on every run)."""
+def figure_png(figure, path, dpi=90, colours=None):
+    """Writes a Figure as PNG (no software tag, so the same bytes on every run);
+    colours: reduce to a palette of that many colours (smaller files, for docs)."""
     with matplotlib.rc_context(_RC):
-        figure.savefig(path, format="png", dpi=dpi, metadata=_PNG_METADATA)
+        if colours is None:
+            figure.savefig(path, format="png", dpi=dpi, metadata=_PNG_METADATA)
+            return
+        from PIL import Image  # Pillow comes with Debian's matplotlib
+        buf = io.BytesIO()
+        figure.savefig(buf, format="png", dpi=dpi, metadata=_PNG_METADATA)
+        buf.seek(0)
+        with Image.open(buf) as image:
+            small = image.convert("RGB").quantize(colors=int(colours), dither=Image.Dither.NONE)
+            small.save(path, format="PNG", optimize=True)
 
 
 # --------------------------------------------------------------------------
