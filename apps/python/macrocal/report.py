@@ -67,6 +67,8 @@ _AFTER = "#1f6fb4"
 _FLAG = "#c8102e"
 _MAX_DEVICE_PANELS = 36
 _MAX_LABELLED_DEVICES = 60
+_MAX_POINTS = 4000  # per scatter panel; beyond, every k-th row is drawn
+_MAX_MDS_DEVICES = 1500
 
 
 class ReportError(Exception):
@@ -327,6 +329,9 @@ def figure_truth(pieces):
         x = _difference(t["truth"], pd.Series([lowest] * len(t), index=t.index,
                                               dtype=t["truth"].dtype))[ok]
     truth, before, after = truth[ok], before[ok], after[ok]
+    stride = int(math.ceil(len(truth) / _MAX_POINTS)) if len(truth) > _MAX_POINTS else 1
+    sample = "" if stride == 1 else (
+        " Of %d rows every %d-th is drawn; the RMS errors are over all." % (len(truth), stride))
     unit = " [%s]" % p.unit if p.unit else ""
     fig = _new_figure(8.0, 3.8)
     axes = fig.subplots(1, 2, sharex=True, sharey=(p.kind == "pairs"))
@@ -341,8 +346,8 @@ def figure_truth(pieces):
         for ax, y, name, colour in ((axes[0], before, "before calibration", _BEFORE),
                                     (axes[1], after, "after calibration", _AFTER)):
             ax.plot([lo, hi], [lo, hi], color="black", lw=0.8, zorder=1)
-            ax.scatter(truth, y, s=6, color=colour, alpha=0.6, lw=0, zorder=2,
-                       rasterized=False)
+            ax.scatter(truth[::stride], y[::stride], s=6, color=colour, alpha=0.6, lw=0,
+                       zorder=2)
             err = y - truth
             ax.set_title("%s: RMS error %s%s" % (name, _fmt(np.sqrt(np.mean(err ** 2)), 3),
                                                  " " + p.unit if p.unit else ""))
@@ -366,7 +371,7 @@ def figure_truth(pieces):
                                     (axes[1], after_error, "after calibration", _AFTER)):
             y = _without_line_per_component(x, y, component)
             ax.axhline(0.0, color="black", lw=0.8, zorder=1)
-            ax.scatter(x, y, s=6, color=colour, alpha=0.6, lw=0, zorder=2)
+            ax.scatter(x[::stride], y[::stride], s=6, color=colour, alpha=0.6, lw=0, zorder=2)
             ax.set_title("%s: RMS error %s%s" % (
                 name, _fmt(np.sqrt(np.mean(y ** 2)) if len(y) else 0.0, 3),
                 " " + p.unit if p.unit else ""))
@@ -374,7 +379,7 @@ def figure_truth(pieces):
             ax.grid(True, lw=0.3, alpha=0.5)
         axes[0].set_ylabel("reading - truth, less a line per component" + unit)
     fig.tight_layout()
-    return ReportFigure("truth", title, caption, figure=fig)
+    return ReportFigure("truth", title, caption + sample, figure=fig)
 
 
 def _device_residuals(p):
@@ -579,7 +584,7 @@ def _layout(p, order, edges):
             if all(d in xy for d in order):
                 return np.array([xy[d] for d in order]), "the given positions"
     n = len(order)
-    if (p.kind == "pairs" and p.truth is not None and n >= 3
+    if (p.kind == "pairs" and p.truth is not None and 3 <= n <= _MAX_MDS_DEVICES
             and _connected(order, edges)):
         index = {d: i for i, d in enumerate(order)}
         dist = np.full((n, n), np.inf)
@@ -804,11 +809,22 @@ def _notes(p, params, faults):
         if c.get("unidentified"):
             text += "; %s unidentified" % c.get("unidentified")
         items.append(("gauge", text))
-    for d in params.get("devices") or []:
-        for name, q in sorted((d.get("parameters") or {}).items()):
+    by_status = {}
+    devices = sorted(params.get("devices") or [], key=lambda d: _natural_key(d.get("id")))
+    for d in devices:
+        for name, q in (d.get("parameters") or {}).items():
             status = q.get("status")
-            if status not in (None, "estimated", "fixed", "held"):
-                items.append(("parameter", "%s %s: %s" % (d.get("id"), name, status)))
+            if status not in (None, "estimated"):
+                by_status.setdefault((str(status), name), []).append(str(d.get("id")))
+    order = {q.get("name"): i for i, q in enumerate(p.parameters)}
+    for (status, name) in sorted(by_status, key=lambda k: (k[0], order.get(k[1], 99), k[1])):
+        ids = by_status[(status, name)]
+        if len(ids) == len(devices):
+            who = "every device (%d)" % len(ids)
+        else:
+            who = ", ".join(ids[:30]) + (", ... (%d devices)" % len(ids) if len(ids) > 30
+                                         else "")
+        items.append(("status " + status, "%s of %s" % (name, who)))
     for n in (faults or {}).get("notes") or []:
         items.append(("faults", n))
     for u in (faults or {}).get("untestable") or []:
