@@ -1028,6 +1028,19 @@ def _json_of(result):
     return j() if callable(j) else j
 
 
+def _accepted(function, kwargs):
+    """The keyword arguments function takes (all of them if it takes **kwargs)."""
+    import inspect
+    try:
+        parameters = inspect.signature(function).parameters.values()
+    except (TypeError, ValueError):
+        return kwargs
+    if any(q.kind == q.VAR_KEYWORD for q in parameters):
+        return kwargs
+    names = {q.name for q in parameters}
+    return {k: v for k, v in kwargs.items() if k in names}
+
+
 def gather(params_path, data, compare=True, positions=None):
     """The pieces of a report from the package: params, observations, applied
     calibration, fault report and comparison."""
@@ -1052,7 +1065,15 @@ def gather(params_path, data, compare=True, positions=None):
         kwargs = dict(options)
         if unit is not None:
             kwargs["unit"] = unit
-        comparison = _json_of(macrocal.compare(data, model=model["name"], **kwargs))
+        # The fit's loss and gauge, when not the defaults, for the methods compared.
+        loss = (params.get("fit") or {}).get("loss")
+        if loss and loss != "squared":
+            kwargs["loss"] = loss
+        gauge = (params.get("gauge") or {}).get("policy")
+        if gauge and gauge != "sum-to-zero":
+            kwargs["gauge"] = gauge
+        comparison = _json_of(macrocal.compare(data, model=model["name"],
+                                               **_accepted(macrocal.compare, kwargs)))
     return params, observations, calibrated, faults, comparison, positions
 
 

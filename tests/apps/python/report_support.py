@@ -1,22 +1,25 @@
 """Helpers of the report tests: inputs made by the macrocal program, and a
 headless Chromium that loads a page and reports what it saw."""
 
+import atexit
+import importlib
 import json
 import os
 import shutil
 import subprocess
 import sys
+import tempfile
 
 import pandas as pd
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
 
 try:
-    import macrocal.report  # noqa: F401  (the package on PYTHONPATH)
+    importlib.import_module("macrocal.report")  # the package on PYTHONPATH
 except ImportError:
     # Before the package is installed: the module straight from the tree.
     sys.path.insert(0, os.path.join(ROOT, "apps", "python"))
-    import macrocal.report  # noqa: F401,E402
+    importlib.import_module("macrocal.report")
 
 
 def cli():
@@ -68,6 +71,18 @@ def make_inputs(case, folder, compare=True):
             "faults": faults, "comparison": comparison,
             "params_path": os.path.join(folder, "p.json"),
             "data_path": os.path.join(folder, "obs.csv")}
+
+
+_MADE = {}
+
+
+def inputs(case):
+    """make_inputs(case) once per process, in a folder removed at exit."""
+    if case not in _MADE:
+        folder = tempfile.mkdtemp(prefix="macrocal-report-%s-" % case)
+        atexit.register(shutil.rmtree, folder, True)
+        _MADE[case] = make_inputs(case, folder)
+    return _MADE[case]
 
 
 # --------------------------------------------------------------------------

@@ -23,22 +23,23 @@ CASES = ["tof", "clock", "temperature"]
 
 
 @pytest.fixture(scope="module")
-def inputs(tmp_path_factory):
-    made = {}
+def inputs():
+    return support.inputs
 
-    def get(case):
-        if case not in made:
-            made[case] = support.make_inputs(case, str(tmp_path_factory.mktemp(case)))
-        return made[case]
 
-    return get
+_RENDERED = {}
 
 
 def render(pieces, **overrides):
     args = {k: pieces[k] for k in ("params", "observations", "calibrated", "faults",
                                    "comparison")}
     args.update(overrides)
-    return R.render_html(**args)
+    if overrides:
+        return R.render_html(**args)
+    key = pieces["params_path"]
+    if key not in _RENDERED:  # the inputs are not changed by any test
+        _RENDERED[key] = R.render_html(**args)
+    return _RENDERED[key]
 
 
 def images(text):
@@ -71,7 +72,8 @@ def test_html_is_self_contained_with_every_figure(inputs, case):
 def test_same_bytes_every_run(inputs, case, tmp_path):
     pieces = inputs(case)
     first = render(pieces)
-    assert render(pieces) == first
+    assert R.render_html(pieces["params"], pieces["observations"], pieces["calibrated"],
+                         pieces["faults"], pieces["comparison"]) == first
     # A fresh interpreter with another hash seed gives the same bytes.
     folder = os.path.dirname(pieces["params_path"])
     script = (

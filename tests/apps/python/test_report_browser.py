@@ -17,7 +17,7 @@ pytestmark = [
 
 
 def _write_report(case, folder):
-    pieces = support.make_inputs(case, folder)
+    pieces = support.inputs(case)
     text = R.render_html(pieces["params"], pieces["observations"], pieces["calibrated"],
                          pieces["faults"], pieces["comparison"])
     page = os.path.join(folder, "report.html")

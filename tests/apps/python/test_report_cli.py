@@ -31,7 +31,7 @@ def run_module(args, cwd):
 def tof(tmp_path_factory):
     if support.cli() is None:
         pytest.skip("the macrocal program is not built")
-    return support.make_inputs("tof", str(tmp_path_factory.mktemp("tof")), compare=False)
+    return support.inputs("tof")
 
 
 def test_usage_errors(tmp_path):
