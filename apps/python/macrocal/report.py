@@ -750,10 +750,12 @@ def _e(text):
 
 
 def _table(header, rows, left=1):
-    out = ["<table><tr>"]
-    out += ['<th class="l">%s</th>' % _e(h) if i < left else "<th>%s</th>" % _e(h)
-            for i, h in enumerate(header)]
-    out.append("</tr>")
+    out = ["<table>"]
+    if header:
+        out.append("<tr>")
+        out += ['<th class="l">%s</th>' % _e(h) if i < left else "<th>%s</th>" % _e(h)
+                for i, h in enumerate(header)]
+        out.append("</tr>")
     for r in rows:
         out.append("<tr>")
         out += ['<td class="l">%s</td>' % _e(v) if i < left else "<td>%s</td>" % _e(v)
@@ -790,7 +792,7 @@ def _summary(p, params, faults):
             len(faults.get("flagged_devices") or []),
             len(faults.get("flagged_observations") or []),
             len(faults.get("flagged_events") or []))))
-    return _table(["", ""], [(k, _fmt(v) if not isinstance(v, str) else v)
+    return _table(None, [(k, _fmt(v) if not isinstance(v, str) else v)
                              for k, v in rows if v != ""], left=2)
 
 
