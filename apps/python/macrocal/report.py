@@ -188,6 +188,12 @@ class _Pieces:
             raise ReportError("no observations given")
         self.table = table.reset_index(drop=True)
         self.device_columns = self._device_columns()
+        for c in self.device_columns:
+            if len(self.table) and not self.table[c].astype(str).isin(self.device_set).any():
+                raise ReportError(
+                    "no device of column '%s' (%s, ...) is in the parameter file: is it the "
+                    "parameter file of these observations?" % (
+                        c, ", ".join(self.table[c].astype(str).head(3))))
         self.event_column = "event" if "event" in self.table.columns else None
         if self.kind == "events" and self.event_column is None:
             raise ReportError("the observations of an event model need a column 'event'")

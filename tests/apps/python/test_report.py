@@ -207,6 +207,13 @@ def test_bad_inputs_are_named(inputs):
         render(pieces, params={"devices": []})
     with pytest.raises(R.ReportError, match="no column 'calibrated'"):
         render(pieces, calibrated=pieces["observations"])
+    # The parameter file of other devices under the same roles.
+    renamed = json.loads(json.dumps(pieces["params"]))
+    for i, d in enumerate(renamed["devices"]):
+        d["id"] = "x%d" % i
+    with pytest.raises(R.ReportError, match="no device of column 'transmitter' "
+                                            r"\(n0, n0, n0, \.\.\.\) is in the parameter"):
+        render(pieces, params=renamed)
     # The parameter file of other devices: no column names them.
     other = json.loads(json.dumps(pieces["params"]))
     for i, d in enumerate(other["devices"]):
