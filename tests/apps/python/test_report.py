@@ -261,3 +261,15 @@ def test_mds_recovers_the_true_geometry(inputs):
         d = float(np.hypot(*(xy[index[a]] - xy[index[b]])))
         worst = max(worst, abs(d - total / k) / (total / k))
     assert worst < 0.01
+
+
+@pytest.mark.parametrize("case", ["tof", "clock"])
+def test_frames_with_numbers_as_numbers(inputs, case):
+    """DataFrames whose columns pandas typed (as the package may give them) work too."""
+    pieces = inputs(case)
+    folder = os.path.dirname(pieces["params_path"])
+    obs = pd.read_csv(os.path.join(folder, "obs.csv"))
+    cal = pd.read_csv(os.path.join(folder, "cal.csv"))
+    assert cal["calibrated"].dtype == float
+    text = render(pieces, observations=obs, calibrated=cal)
+    assert [k for k, _ in images(text)] == ["truth", "residuals", "estimates", "network"]
