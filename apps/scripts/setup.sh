@@ -18,7 +18,10 @@ packages=(cmake ninja-build g++ pkg-config
   # The fuzz harnesses (apps/scripts/fuzz.sh): clang with libFuzzer.
   clang libclang-rt-14-dev
   # The API reference (docs/api.md): the ctest label "doc" runs doxygen.
-  doxygen)
+  doxygen
+  # The HTML report (apps/python/macrocal/report.py): its tests run pytest and
+  # load the report in headless Chromium.
+  python3-pytest chromium)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
