@@ -1,6 +1,7 @@
 #include "macrocal/input_file.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -8,10 +9,12 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <memory>
 #include <new>
 #include <stdexcept>
 
 #include "huge_pages.h"
+#include "macrocal/memory_input.h"
 
 namespace macrocal {
 namespace {
@@ -39,9 +42,41 @@ std::string Position(const std::string& text, size_t offset) {
   return std::to_string(line) + ":" + std::to_string(column);
 }
 
+// An anonymous in-memory file holding `text`, positioned at its start.
+Status OpenMemoryInput(const std::string& name, const std::string& text,
+                       int* fd) {
+  *fd = ::memfd_create("macrocal-input", MFD_CLOEXEC);
+  if (*fd < 0) {
+    return Status(StatusCode::kIoError,
+                  name + ": cannot hold in memory (" + ErrnoText(errno) + ")");
+  }
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t put = ::write(*fd, text.data() + done, text.size() - done);
+    if (put < 0 && errno == EINTR) continue;
+    if (put <= 0) {
+      const int error = errno;
+      ::close(*fd);
+      *fd = -1;
+      return Status(StatusCode::kIoError, name + ": cannot hold in memory (" +
+                                              ErrnoText(error) + ")");
+    }
+    done += static_cast<size_t>(put);
+  }
+  if (::lseek(*fd, 0, SEEK_SET) != 0) {
+    const int error = errno;
+    ::close(*fd);
+    *fd = -1;
+    return Status(StatusCode::kIoError,
+                  name + ": cannot hold in memory (" + ErrnoText(error) + ")");
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 std::string InputName(const std::string& path) {
+  if (IsMemoryInputPath(path)) return MemoryInputName(path);
   return path == "-" ? std::string("standard input") : path;
 }
 
@@ -68,7 +103,14 @@ InputDescriptor::~InputDescriptor() {
 Status OpenInput(const std::string& path, InputDescriptor* input) {
   const std::string name = InputName(path);
   int fd = 0;
-  if (path != "-") {
+  if (IsMemoryInputPath(path)) {
+    // Served from an anonymous in-memory file: read like a regular file.
+    std::shared_ptr<const std::string> text = MemoryInputText(path);
+    if (text == nullptr) {
+      return Status(StatusCode::kNotFound, name + ": no such file");
+    }
+    if (Status s = OpenMemoryInput(name, *text, &fd); !s.ok()) return s;
+  } else if (path != "-") {
     do {
       fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     } while (fd < 0 && errno == EINTR);

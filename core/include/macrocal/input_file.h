@@ -1,7 +1,8 @@
 // Reading an input file whole: the one way every reader of macrocal gets its
 // bytes (observation tables, parameter files, hold and prior files).
 //
-// The path "-" is standard input. Regular files, pipes, FIFOs and character
+// The path "-" is standard input; the path of a MemoryInput
+// (memory_input.h) is its text. Regular files, pipes, FIFOs and character
 // devices are read; a directory is refused. Every failure is a Status naming
 // the file and the cause (no such file, permission denied, a directory, a
 // NUL byte — binary data, not text —, a line or a file over the limits, out
@@ -32,7 +33,8 @@ struct InputLimits {
   size_t max_bytes = 0;       // 0: DefaultInputByteLimit()
 };
 
-// How an input path is named in messages: "standard input" for "-".
+// How an input path is named in messages: "standard input" for "-", the
+// name of an in-memory input (memory_input.h) for its path.
 std::string InputName(const std::string& path);
 
 // The whole content of `path` (see the header comment).

@@ -6,6 +6,7 @@
 #include "macrocal/comparison.h"
 #include "macrocal/dataset.h"
 #include "macrocal/event_comparison.h"
+#include "macrocal/memory_input.h"
 #include "macrocal/model_instance.h"
 #include "macrocal/number_format.h"
 
@@ -141,7 +142,9 @@ Result<CompareOutcome> Compare(const Registry& registry,
   }
   if (Status s = request.calibration.Validate(); !s.ok()) return s;
   CompareOutcome out;
-  out.input = request.input;
+  // An in-memory input (memory_input.h) by its name.
+  out.input = IsMemoryInputPath(request.input) ? MemoryInputName(request.input)
+                                               : request.input;
   out.model = model->name();
   out.kind = model->kind();
   out.aggregate = request.aggregate;
