@@ -167,6 +167,8 @@ struct FaultReport {
   // 1 − h (NaN where excluded, unused or untestable).
   std::vector<uint8_t> excluded;
   std::vector<double> residual, standardised_residual, redundancy;
+  // Per observation: its line in the input (first data row: 2).
+  std::vector<int64_t> lines;
 };
 
 // Fits `request` (joint method, least squares; the gauge does not matter

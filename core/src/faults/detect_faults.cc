@@ -134,6 +134,10 @@ Result<FaultReport> DetectFaults(const ModelInstance& model,
   report.unit = model.residual_unit();
   report.alpha = options.alpha;
   report.observations = data.size();
+  report.lines.reserve(static_cast<size_t>(data.size()));
+  for (int64_t i = 0; i < data.size(); ++i) {
+    report.lines.push_back(data.table.LineNumber(data.input_row(i)));
+  }
   if (request.calibration.loss != Loss::kSquared) {
     report.notes.push_back(
         "the tests run on the least-squares fit; the robust loss asked for "

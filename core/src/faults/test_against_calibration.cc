@@ -171,6 +171,10 @@ Result<FaultReport> TestAgainstCalibration(
   report.unit = model->residual_unit();
   report.alpha = options.alpha;
   report.observations = data.size();
+  report.lines.reserve(static_cast<size_t>(data.size()));
+  for (int64_t i = 0; i < data.size(); ++i) {
+    report.lines.push_back(data.table.LineNumber(data.input_row(i)));
+  }
   report.calibration = params;
   // σ: given by the weights, the calibration's fit, or the readings.
   RoundTests tests;
