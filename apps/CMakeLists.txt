@@ -12,3 +12,11 @@ target_link_libraries(macrocal_cli PUBLIC macrocal::core CLI11::CLI11)
 add_executable(macrocal macrocal/main.cc)
 target_compile_options(macrocal PRIVATE ${MACROCAL_WARNINGS})
 target_link_libraries(macrocal PRIVATE macrocal::cli macrocal::plugins)
+
+# The Python package (apps/python): a front end like the command line.
+# Not in the sanitizer and fuzz builds: an extension module cannot load an
+# ASan runtime into an interpreter built without it.
+option(MACROCAL_BUILD_PYTHON "Build the Python package (pybind11)" ON)
+if(MACROCAL_BUILD_PYTHON AND NOT MACROCAL_SANITIZE AND NOT MACROCAL_FUZZ)
+  add_subdirectory(python)
+endif()

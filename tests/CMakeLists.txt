@@ -94,3 +94,16 @@ endif()
 
 # The command line as a library: apps tests register test-only plugins.
 target_link_libraries(apps_tests PRIVATE macrocal::cli)
+
+# The Python package (apps/python; not built under MACROCAL_SANITIZE): one
+# ctest test running its pytest files with Debian's interpreter, the build's
+# package first on PYTHONPATH, and the CLI to compare against.
+if(TARGET macrocal_native)
+  add_test(NAME python_tests
+    COMMAND ${MACROCAL_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+            ${CMAKE_CURRENT_SOURCE_DIR}/apps/python
+    WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  set_tests_properties(python_tests PROPERTIES
+    LABELS "apps;python"
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MACROCAL_CLI=$<TARGET_FILE:macrocal>;MACROCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+endif()

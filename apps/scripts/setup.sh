@@ -15,6 +15,8 @@ packages=(cmake ninja-build g++ pkg-config
   coinor-libipopt-dev
   # The benchmarks' peers and plots (benchmarks/scale.py).
   python3-numpy python3-scipy python3-pandas python3-matplotlib
+  # The Python package (apps/python) and its tests.
+  pybind11-dev python3-dev python3-pytest
   # The fuzz harnesses (apps/scripts/fuzz.sh): clang with libFuzzer.
   clang libclang-rt-14-dev)
 missing=()
