@@ -39,6 +39,15 @@ def _options(options, allowed, where):
     return options
 
 
+def _texts(**values):
+    """Arguments that name something (model, method, ...) must be texts."""
+    for key, value in values.items():
+        if value is not None and not isinstance(value, str):
+            raise InputError(f"{key} must be a text, not "
+                             f"{type(value).__name__} ({value!r})",
+                             "invalid_argument")
+
+
 def _model_options(unit, model_options):
     out = dict(model_options)
     if unit is not None:
@@ -80,6 +89,11 @@ def _data(inputs, data):
     """(path, DataFrame of the rows or None) for the observations."""
     if is_path(data):
         return os.fspath(data), None
+    if not isinstance(data, (pd.DataFrame, dict)):
+        raise InputError(
+            "data: expected a pandas DataFrame, a dict of columns (numpy "
+            "arrays or lists) or a path to a CSV file, not "
+            f"{type(data).__name__}", "invalid_argument")
     name = "DataFrame" if isinstance(data, pd.DataFrame) else "arrays"
     return inputs.table(data, name)
 
@@ -118,6 +132,8 @@ def fit(data, model=None, method=None, unit=None, gauge=None, loss=None,
     Returns a FitResult; raises macrocal.InputError for bad input or
     arguments and macrocal.Error when the fit fails.
     """
+    _texts(model=model, method=method, unit=unit, gauge=gauge, loss=loss,
+           aggregate=aggregate)
     options = _options(options, _FIT_KEYS, "fit")
     inputs = Inputs()
     path, frame = _data(inputs, data)
@@ -208,6 +224,8 @@ def compare(data, model=None, methods=None, folds=5, unit=None, gauge=None,
     model, observations, unit, error, ...), "json" (all of it, a dict) and
     "text" (the table `compare` prints).
     """
+    _texts(model=model, unit=unit, gauge=gauge, loss=loss,
+           aggregate=aggregate)
     options = _options(options, _COMPARE_KEYS, "compare")
     inputs = Inputs()
     path, _ = _data(inputs, data)
@@ -268,6 +286,7 @@ def faults(data, model=None, params=None, alpha=0.01, max_rounds=50,
 
     Returns a FaultResult.
     """
+    _texts(model=model, unit=unit, gauge=gauge)
     options = _options(options, _FAULT_KEYS, "faults")
     inputs = Inputs()
     path, frame = _data(inputs, data)

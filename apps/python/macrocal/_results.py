@@ -72,7 +72,7 @@ class FitResult:
       parameters_wide  DataFrame: one row per device, <parameter> and
                        <parameter>_sigma columns
       residuals        DataFrame: every input row with its residual (and
-                       robust weight for pair models); None after aggregate=
+                       robust_weight for pair models); None after aggregate=
       notes            list of str: the fit's notes and warnings
       statistics       dict: the parameter file's "fit" section (rms_residual,
                        chi2, degrees_of_freedom, observations, unknowns, ...)

@@ -119,6 +119,12 @@ def test_missing_column_and_bad_options_are_input_errors():
         macrocal.fit("/nonexistent/obs.csv", model="tof")
     with pytest.raises(macrocal.InputError, match="options= takes"):
         macrocal.fit(read(CALAMARI), options={"bogus": 1})
+    with pytest.raises(macrocal.InputError, match="^method must be a text"):
+        macrocal.fit(read(CALAMARI), method=3)
+    with pytest.raises(macrocal.InputError, match="^data: expected"):
+        macrocal.fit(42)
+    with pytest.raises(macrocal.InputError, match="^unknown method 'bogus'"):
+        macrocal.fit(read(CALAMARI), method="bogus")
 
 
 def test_an_unidentifiable_fit_is_an_error_not_an_input_error(cli, tmp_path):
