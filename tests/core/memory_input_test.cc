@@ -54,8 +54,8 @@ TEST(MemoryInput, TheStreamingReaderReadsItAndNamesLineAndColumn) {
   EXPECT_EQ(r.Field(1), "2");
   ASSERT_TRUE(r.Next(&status));
   EXPECT_EQ(r.Field(1), "x");
-  // A DataFrame's second row (position 1) is line 3.
-  EXPECT_EQ(r.Where(1), "DataFrame:3:3 (b)");
+  // A DataFrame's second row (position 1) is line 3; b is column 2.
+  EXPECT_EQ(r.Where(1), "DataFrame:3:2 (b)");
   EXPECT_FALSE(r.Next(&status));
   EXPECT_TRUE(status.ok()) << status.message();
 }
