@@ -8,6 +8,7 @@ and calls the library in-process (macrocal_native); nothing runs the
 import json
 import os
 
+import numpy as np
 import pandas as pd
 
 from . import macrocal_native as _native
@@ -37,6 +38,22 @@ def _options(options, allowed, where):
             f"{', '.join(unknown)} (options= takes: "
             f"{', '.join(sorted(allowed))})", "invalid_argument")
     return options
+
+
+def _json_value(value):
+    # numpy scalars and arrays, paths: what json cannot write by itself.
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    raise InputError(f"cannot pass {type(value).__name__} ({value!r}) as an "
+                     "option", "invalid_argument")
+
+
+def _dumps(request):
+    return json.dumps(request, default=_json_value)
 
 
 def _texts(**values):
@@ -153,7 +170,7 @@ def fit(data, model=None, method=None, unit=None, gauge=None, loss=None,
         raise InputError("alpha and max_rounds go with exclude_faults=True",
                          "invalid_argument")
     request.update(options)
-    native = _check(_native.fit(json.dumps(request)))
+    native = _check(_native.fit(_dumps(request)))
     return FitResult(native, frame)
 
 
@@ -234,7 +251,9 @@ def compare(data, model=None, methods=None, folds=5, unit=None, gauge=None,
                "model_options": _model_options(unit, model_options),
                "folds": k, "blocked": blocked, "seed": int(seed)}
     if methods is not None:
-        request["methods"] = [methods] if isinstance(methods, str) else list(methods)
+        # A list, or one text of comma-separated names (as --methods).
+        request["methods"] = (methods.split(",") if isinstance(methods, str)
+                              else list(methods))
     if gauge is not None:
         request["gauge"] = gauge
     if loss is not None:
@@ -247,7 +266,7 @@ def compare(data, model=None, methods=None, folds=5, unit=None, gauge=None,
                                 for p in many]
     _constraints(request, inputs, hold, prior, options)
     request.update(options)
-    native = _check(_native.compare(json.dumps(request)))
+    native = _check(_native.compare(_dumps(request)))
     result = json.loads(native["json"])
     rows = []
     for label, entry in result.get("methods", {}).items():
@@ -314,7 +333,7 @@ def faults(data, model=None, params=None, alpha=0.01, max_rounds=50,
             "data unless sigma_from_weights)", "invalid_argument")
     _constraints(request, inputs, hold, None, options)
     request.update(options)
-    native = _check(_native.faults(json.dumps(request)))
+    native = _check(_native.faults(_dumps(request)))
     if frame is None and is_path(data):
         frame = read_csv_file(path)
     return FaultResult(native, frame)
@@ -351,8 +370,8 @@ def simulate(layout, seed=1, **options):
             layout_options[key] = value
     if entry is None or "seed" in layout_names:
         layout_options["seed"] = seed
-    native = _check(_native.simulate(layout, json.dumps(layout_options),
-                                     json.dumps(fault_options)))
+    native = _check(_native.simulate(layout, _dumps(layout_options),
+                                     _dumps(fault_options)))
     return Simulation(native, entry["model"] if entry else None)
 
 

@@ -19,6 +19,11 @@ def test_compare_rows_equal_the_clis_json(cli):
                "--format", "json", CALAMARI)
     expected = json.loads(done.stdout)
     table = macrocal.compare(read(CALAMARI), model="tof", unit="cm", folds=3)
+    two = macrocal.compare(CALAMARI, model="tof", unit="cm", folds=3,
+                           methods="mean,joint")
+    assert list(two["method"]) == ["mean", "joint"]
+    assert two.iloc[1]["heldout_rmse"] == \
+        expected["methods"]["joint"]["heldout"]["rmse"]
     assert list(table["method"]) == list(expected["methods"])
     assert list(table["method"]) == ["none", "uniform", "iterative", "mean",
                                      "joint"]
@@ -95,6 +100,8 @@ def test_simulate_equals_the_cli(cli, tmp_path):
     assert sim.model == "tof"
     assert sim.positions is not None and len(sim.positions) == 32
     assert sim.observations.equals(read(tmp_path / "obs.csv"))
+    # numpy scalars are options like Python's own.
+    assert macrocal.simulate("calamari", seed=np.int64(5)).csv == sim.csv
     with pytest.raises(macrocal.InputError):
         macrocal.simulate("no-such-layout")
     with pytest.raises(macrocal.InputError, match="calamari"):
