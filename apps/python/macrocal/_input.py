@@ -163,5 +163,8 @@ def read_exact_csv_text(text):
 
 
 def read_csv_file(path):
+    """A CSV file's rows, blank lines kept (as rows of NaN), so that row
+    position + 2 is the file's line, as the library numbers them."""
     return pd.read_csv(path, float_precision="round_trip",
-                       keep_default_na=False, na_values=[""])
+                       keep_default_na=False, na_values=[""],
+                       skip_blank_lines=False)

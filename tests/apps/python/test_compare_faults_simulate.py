@@ -156,3 +156,15 @@ def test_localisation_positions_from_a_dataframe(cli, tmp_path):
     assert result.json_text == (tmp_path / "c.json").read_text().replace(
         str(tmp_path / "anchors.csv"), "positions DataFrame")
     assert result.positions.equals(read(tmp_path / "pos.csv"))
+
+
+def test_fault_readings_of_a_file_keep_their_lines_past_a_blank_line(tmp_path):
+    lines = CALAMARI.read_text().splitlines(keepends=True)
+    path = tmp_path / "blank.csv"
+    path.write_text("".join(lines[:200] + ["\n"] + lines[200:]))
+    report = macrocal.faults(path, model="tof", unit="cm")
+    flagged = report.json["flagged_observations"]
+    assert any(r["line"] > 201 for r in flagged)
+    rows = report.readings[report.readings["flagged"]]
+    assert [[t, r] for t, r in zip(rows["transmitter"], rows["receiver"])] == \
+        [r["devices"] for r in flagged]
