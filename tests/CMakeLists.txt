@@ -125,3 +125,21 @@ set_tests_properties(docs_links PROPERTIES LABELS "doc")
 add_test(NAME docs_doxygen_filter
   COMMAND ${MACROCAL_DOC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/docs/doxygen_filter_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(docs_doxygen_filter PROPERTIES LABELS "doc")
+
+# The Python package (apps/python; not built under MACROCAL_SANITIZE): its
+# pytest files run with Debian's interpreter, the build's package first on
+# PYTHONPATH, and the CLI to compare against; the report's tests (headless
+# Chromium among them) are a second ctest test, so the two run in parallel.
+if(TARGET macrocal_native)
+  file(GLOB python_package_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/python/test_*.py)
+  file(GLOB python_report_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/python/test_report*.py)
+  list(REMOVE_ITEM python_package_tests ${python_report_tests})
+  foreach(suite package report)
+    add_test(NAME python_${suite}_tests
+      COMMAND ${MACROCAL_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${python_${suite}_tests}
+      WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+    set_tests_properties(python_${suite}_tests PROPERTIES
+      LABELS "apps;python"
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MACROCAL_CLI=$<TARGET_FILE:macrocal>;MACROCAL_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
+endif()

@@ -4,8 +4,9 @@
 // path: `python3 -m macrocal.report --params P DATA -o OUT [--no-compare]`.
 //
 // The package is looked for beside the program: installed
-// (<prefix>/bin/macrocal → <prefix>/lib/python3/dist-packages/macrocal) or
-// in the build tree (build/X/apps/macrocal → build/X/python/macrocal).
+// (<prefix>/bin/macrocal → <prefix>/lib/python3.X/dist-packages/macrocal,
+// MACROCAL_PYTHON_FROM_BIN from apps/python/CMakeLists.txt) or in the build
+// tree (build/X/apps/macrocal → build/X/python/macrocal).
 // The interpreter is $MACROCAL_PYTHON, else Debian's /usr/bin/python3
 // (where apps/scripts/setup.sh installs numpy, pandas and matplotlib),
 // else python3 on the PATH.
@@ -29,6 +30,7 @@ struct ReportArgs {
   std::string params;
   std::string input;
   std::string output;
+  std::string positions;
   bool no_compare = false;
   int folds = 5;
 };
@@ -52,9 +54,15 @@ std::string ProgramDirectory() {
 std::string PackageDirectory() {
   const std::string dir = ProgramDirectory();
   if (dir.empty()) return "";
-  for (const std::string& candidate :
-       {dir + "/../lib/python3/dist-packages", dir + "/../python"}) {
-    if (IsFile(candidate + "/macrocal/__init__.py")) return candidate;
+#ifdef MACROCAL_PYTHON_FROM_BIN
+  const std::string installed = dir + "/" MACROCAL_PYTHON_FROM_BIN;
+#else
+  const std::string installed;  // built without the Python package
+#endif
+  for (const std::string& candidate : {installed, dir + "/../python"}) {
+    if (!candidate.empty() && IsFile(candidate + "/macrocal/__init__.py")) {
+      return candidate;
+    }
   }
   return "";
 }
@@ -93,6 +101,10 @@ int RunReport(const ReportArgs& args) {
                                     "--folds",
                                     std::to_string(args.folds)};
   if (args.no_compare) words.push_back("--no-compare");
+  if (!args.positions.empty()) {
+    words.push_back("--positions");
+    words.push_back(args.positions);
+  }
   std::vector<char*> argv;
   for (std::string& w : words) argv.push_back(w.data());
   argv.push_back(nullptr);
@@ -125,6 +137,9 @@ void AddReportCommand(CLI::App& app, const CommandLine& line, Action* run) {
   cmd->add_flag("--no-compare", args->no_compare,
                 "Leave out the comparison of methods (it refits every method "
                 "with k-fold cross-validation)");
+  cmd->add_option("--positions", args->positions,
+                  "Device positions (CSV device,x,y[,z]) to draw the network "
+                  "at; default: classical MDS of the true distances");
   cmd->add_option("--folds", args->folds,
                   "Folds of the comparison's held-out evaluation (0: none)")
       ->check(CLI::Range(0, 1000));

@@ -1049,7 +1049,7 @@ def _accepted(function, kwargs):
     return {k: v for k, v in kwargs.items() if k in names}
 
 
-def gather(params_path, data, compare=True, positions=None):
+def gather(params_path, data, compare=True, positions=None, folds=5):
     """The pieces of a report from the package: params, observations, applied
     calibration, fault report and comparison."""
     params = _read_params(params_path)
@@ -1071,6 +1071,7 @@ def gather(params_path, data, compare=True, positions=None):
                    if isinstance(v, (bool, int, float, str)) and k != "unit"}
         unit = (model.get("options") or {}).get("unit")
         kwargs = dict(options)
+        kwargs["folds"] = folds
         if unit is not None:
             kwargs["unit"] = unit
         # The fit's loss and gauge, when not the defaults, for the methods compared.
@@ -1085,14 +1086,14 @@ def gather(params_path, data, compare=True, positions=None):
     return params, observations, calibrated, faults, comparison, positions
 
 
-def report(params, data, path, compare=True, positions=None):
+def report(params, data, path, compare=True, positions=None, folds=5):
     """Writes the HTML report of the fit in the parameter file params (a path)
     on data (a CSV path or DataFrame) to path, atomically; returns path."""
     inputs = [params] + [x for x in (data, positions) if isinstance(x, (str, os.PathLike))]
     for i in inputs:
         if os.path.exists(path) and _same_file(path, i):
             raise ReportError("%s: the output would overwrite an input" % path)
-    pieces = gather(params, data, compare=compare, positions=positions)
+    pieces = gather(params, data, compare=compare, positions=positions, folds=folds)
     text = render_html(*pieces)
     write_atomically(path, text)
     return path
@@ -1110,10 +1111,12 @@ def main(argv=None):
     parser.add_argument("--no-compare", action="store_true",
                         help="leave out the comparison of methods (it refits every method)")
     parser.add_argument("--positions", help="device positions (CSV device,x,y) for the network graph")
+    parser.add_argument("--folds", type=int, default=5,
+                        help="folds of the comparison's held-out evaluation (0: none)")
     args = parser.parse_args(argv)
     try:
         report(args.params, args.data, args.output, compare=not args.no_compare,
-               positions=args.positions)
+               positions=args.positions, folds=args.folds)
     except ReportError as e:
         print("macrocal report: error: %s" % e, file=sys.stderr)
         return 1
