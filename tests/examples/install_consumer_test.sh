@@ -28,6 +28,24 @@ fi
 ldd "$prefix/bin/macrocal" | grep libmacrocal_core | grep -q "=> $prefix/" \
   || { echo "bin/macrocal does not load the installed libmacrocal_core"; ldd "$prefix/bin/macrocal"; exit 1; }
 
+# The installed Python package (when built) imports from the prefix and
+# loads the installed libraries; the installed program's report finds it.
+site=$(ls -d "$prefix"/lib/python3*/dist-packages 2>/dev/null | head -1 || true)
+if [ -n "$site" ] && [ -e "$site/macrocal/__init__.py" ]; then
+  (cd "$work" && PYTHONPATH="$site" /usr/bin/python3 -c '
+import macrocal, sys
+assert macrocal.__file__.startswith(sys.argv[1]), macrocal.__file__
+sim = macrocal.simulate("calamari", seed=5)
+fit = macrocal.fit(sim.observations, model="tof", unit="cm")
+print("installed package:", macrocal.__version__, len(fit.parameters), "parameters")
+' "$site")
+  "$prefix/bin/macrocal" simulate calamari --seed 5 -o "$work/obs.csv"
+  "$prefix/bin/macrocal" fit --model tof --unit cm "$work/obs.csv" -o "$work/params.json"
+  env -u PYTHONPATH "$prefix/bin/macrocal" report --params "$work/params.json" "$work/obs.csv" \
+    -o "$work/report.html" --no-compare
+  grep -q "<html" "$work/report.html" || { echo "the installed report wrote no HTML"; exit 1; }
+fi
+
 # A separate project (unoptimised: quick to build).
 cmake -S "$source_dir/examples/library" -B "$work/consumer" -G Ninja \
   -DCMAKE_BUILD_TYPE=Debug -DCMAKE_PREFIX_PATH="$prefix" > "$work/configure.log" 2>&1 \
