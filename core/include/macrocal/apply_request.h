@@ -18,6 +18,7 @@
 
 #include "macrocal/progress.h"
 #include "macrocal/registry.h"
+#include "macrocal/row_filter.h"
 #include "macrocal/status.h"
 
 namespace macrocal {
@@ -25,6 +26,8 @@ namespace macrocal {
 struct ApplyRequest {
   std::string params;  // parameter file ("-": standard input)
   std::string input;   // readings ("-": standard input)
+  // Only the input rows where every condition holds (row_filter.h).
+  std::vector<RowCondition> where;
   std::string column = "calibrated";
   ProgressSink* progress = nullptr;  // told of the reading; may be null
 };

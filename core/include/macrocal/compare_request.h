@@ -22,6 +22,7 @@
 #include "macrocal/progress.h"
 #include "macrocal/registry.h"
 #include "macrocal/repeated_observations.h"
+#include "macrocal/row_filter.h"
 
 namespace macrocal {
 
@@ -29,6 +30,8 @@ struct CompareRequest {
   std::string model;  // empty: the registry's default model
   nlohmann::json model_options = nlohmann::json::object();
   std::string input;
+  // Only the input rows where every condition holds (row_filter.h).
+  std::vector<RowCondition> where;
   std::vector<Method> methods;  // empty: every method of the model
   // Pair models whose truth is a distance: one more row per file, joint
   // localisation with its known positions (comparison.h).

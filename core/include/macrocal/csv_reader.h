@@ -28,6 +28,7 @@
 #include "macrocal/input_file.h"
 #include "macrocal/input_rows.h"
 #include "macrocal/progress.h"
+#include "macrocal/row_filter.h"
 #include "macrocal/status.h"
 
 namespace macrocal {
@@ -65,9 +66,23 @@ class CsvReader {
   // thousand records; a stream of unknown size reports 0.
   void ReportTo(ProgressSink* sink) { progress_ = sink; }
 
-  // Reads the next record. Returns false at the end of the file, and false
-  // with *status set when the input is bad. Views from Field and RawRow
-  // stay valid until the next call.
+  // Keeps only the rows where every condition holds (row_filter.h); fails
+  // naming the file and the column when a column is not in the header.
+  // Rows skipped are still checked as records (quoting, field count), are
+  // not counted by row() and not recorded; line() stays the file's line.
+  Status Where(const std::vector<RowCondition>& conditions);
+  // From now on the field `column` of every row kept is parsed as a number
+  // and appended to *values (NaN when it is not a finite number); `values`
+  // must outlive the reader's use. Several captures may be set.
+  void Capture(int column, std::vector<double>* values) {
+    captures_.push_back({column, values});
+  }
+  // Records read and skipped by the conditions of Where so far.
+  int64_t skipped() const { return skipped_; }
+
+  // Reads the next record (of those Where keeps). Returns false at the end
+  // of the file, and false with *status set when the input is bad. Views
+  // from Field and RawRow stay valid until the next call.
   bool Next(Status* status);
 
   // 0-based index of the current record, 1-based line it starts on.
@@ -92,6 +107,8 @@ class CsvReader {
   // Reads more of the input after the unparsed text; false at the end.
   Status Refill();
   Status CheckNewBytes(size_t from);
+  // The next record whatever the conditions of Where.
+  bool NextRecord(Status* status);
 
   std::string name_;
   InputDescriptor input_;
@@ -118,6 +135,13 @@ class CsvReader {
   int64_t row_ = -1;
   InputRows* rows_ = nullptr;
   ProgressSink* progress_ = nullptr;
+  RowFilter filter_;
+  int64_t skipped_ = 0;
+  struct CaptureTo {
+    int column;
+    std::vector<double>* values;
+  };
+  std::vector<CaptureTo> captures_;
 };
 
 }  // namespace macrocal

@@ -7,6 +7,7 @@
 #define MACROCAL_DATASET_H_
 
 #include <string>
+#include <vector>
 
 #include "macrocal/csv_table.h"
 #include "macrocal/event_observations.h"
@@ -14,6 +15,7 @@
 #include "macrocal/model_instance.h"
 #include "macrocal/observations.h"
 #include "macrocal/progress.h"
+#include "macrocal/row_filter.h"
 #include "macrocal/status.h"
 
 namespace macrocal {
@@ -28,6 +30,8 @@ struct DatasetOptions {
   // input columns through (apply, fit residuals).
   bool keep_raw_rows = false;
   ProgressSink* progress = nullptr;  // told of the reading; may be null
+  // Only the rows where every condition holds are read (row_filter.h).
+  std::vector<RowCondition> where;
 };
 
 struct Dataset {
@@ -35,6 +39,12 @@ struct Dataset {
   ObservationKind kind = ObservationKind::kPairs;
   PairObservations pairs;    // kind pairs
   EventObservations events;  // kind events
+  // DatasetOptions::where, and the rows it left out.
+  std::vector<RowCondition> where;
+  int64_t skipped_rows = 0;
+  // Pair models: per PairColumns::diagnostics, the column's value on every
+  // row read (NaN where not a number); empty when the file lacks it.
+  std::vector<std::vector<double>> diagnostics;
 
   int64_t size() const {
     return kind == ObservationKind::kPairs ? pairs.size() : events.size();

@@ -224,7 +224,9 @@ enum class NoiseScaleSource { kCalibration, kWeights, kData };
 struct CalibrationTestRequest {
   std::string params;  // parameter file from `fit` ("-": standard input)
   std::string input;   // readings to test ("-": standard input)
-  std::string model;   // empty: the file's model; else it must be the file's
+  // Only the input rows where every condition holds (row_filter.h).
+  std::vector<RowCondition> where;
+  std::string model;  // empty: the file's model; else it must be the file's
   // Options given: each must agree with the file's (the file's rule).
   nlohmann::json model_options = nlohmann::json::object();
   NoiseScaleSource sigma = NoiseScaleSource::kCalibration;

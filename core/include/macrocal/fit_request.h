@@ -38,6 +38,7 @@
 #include "macrocal/progress.h"
 #include "macrocal/registry.h"
 #include "macrocal/repeated_observations.h"
+#include "macrocal/row_filter.h"
 
 namespace macrocal {
 
@@ -47,6 +48,8 @@ struct FitRequest {
   std::string model;  // empty: the registry's default model
   nlohmann::json model_options = nlohmann::json::object();
   std::string input;
+  // Only the input rows where every condition holds (row_filter.h).
+  std::vector<RowCondition> where;
   // Method (empty method list: the model's default), gauge, reference,
   // loss, uncertainty, ...; the holds and priors of `constraints` are added.
   CalibrationOptions calibration;

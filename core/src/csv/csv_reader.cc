@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <utility>
 
@@ -223,7 +224,45 @@ int CsvReader::ColumnIndex(std::string_view column_name) const {
   return -1;
 }
 
+Status CsvReader::Where(const std::vector<RowCondition>& conditions) {
+  Result<RowFilter> filter = RowFilter::Bind(conditions, header_, name_);
+  if (!filter.ok()) return filter.status();
+  filter_ = std::move(filter).value();
+  return Status::Ok();
+}
+
 bool CsvReader::Next(Status* status) {
+  for (;;) {
+    if (!NextRecord(status)) return false;
+    if (filter_.empty() ||
+        filter_.Keep([this](int column) { return Field(column); })) {
+      break;
+    }
+    ++skipped_;
+  }
+  ++row_;
+  for (const CaptureTo& capture : captures_) {
+    double value = std::numeric_limits<double>::quiet_NaN();
+    if (!TryParseFiniteDouble(Field(capture.column), &value)) {
+      value = std::numeric_limits<double>::quiet_NaN();
+    }
+    capture.values->push_back(value);
+  }
+  if (rows_ != nullptr) {
+    rows_->Add(record_line_,
+               rows_->has_raw_rows() ? RawRow() : std::string_view());
+  }
+  if (progress_ != nullptr && row_ % kProgressRows == 0) {
+    const uint64_t size = input_.size();
+    progress_->Update("reading", size == 0
+                                     ? 0.0
+                                     : static_cast<double>(consumed_ + pos_) /
+                                           static_cast<double>(size));
+  }
+  return true;
+}
+
+bool CsvReader::NextRecord(Status* status) {
   unescaped_.clear();
   csv_internal::Record& record = *record_;
   bool need_more = false;
@@ -267,18 +306,6 @@ bool CsvReader::Next(Status* status) {
   record_line_ = line_;
   pos_ = record.next;
   line_ += record.lines;
-  ++row_;
-  if (rows_ != nullptr) {
-    rows_->Add(record_line_,
-               rows_->has_raw_rows() ? RawRow() : std::string_view());
-  }
-  if (progress_ != nullptr && row_ % kProgressRows == 0) {
-    const uint64_t size = input_.size();
-    progress_->Update("reading", size == 0
-                                     ? 0.0
-                                     : static_cast<double>(consumed_ + pos_) /
-                                           static_cast<double>(size));
-  }
   return true;
 }
 

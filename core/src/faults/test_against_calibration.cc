@@ -151,7 +151,9 @@ Result<FaultReport> TestAgainstCalibration(
       !s.ok()) {
     return s;
   }
-  Result<Dataset> read = ReadDataset(*model, request.input);
+  DatasetOptions read_options;
+  read_options.where = request.where;
+  Result<Dataset> read = ReadDataset(*model, request.input, read_options);
   if (!read.ok()) return read.status();
   const Dataset& data = *read;
   std::vector<std::string> missing;

@@ -102,6 +102,7 @@ Result<ApplyOutcome> Apply(const Registry& registry,
   DatasetOptions read;
   read.ignore_truth = true;
   read.keep_raw_rows = true;
+  read.where = request.where;
   read.progress = request.progress;
   Result<Dataset> data = ReadDataset(*model, request.input, read);
   if (!data.ok()) return data.status();

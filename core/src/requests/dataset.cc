@@ -1,6 +1,7 @@
 #include "macrocal/dataset.h"
 
 #include <memory>
+#include <string>
 #include <utility>
 
 #include "macrocal/csv_reader.h"
@@ -10,12 +11,24 @@
 namespace macrocal {
 namespace {
 
+// A read that failed after --where kept no row: say so rather than what an
+// empty file lacks.
+Status NothingSelected(const CsvReader& reader, const DatasetOptions& options,
+                       Status failed) {
+  if (options.where.empty() || reader.row() >= 0) return failed;
+  return InvalidInput(reader.name() + ": no row has " +
+                      RowConditionsText(options.where) + " (" +
+                      std::to_string(reader.skipped()) + " rows read)");
+}
+
 Result<Dataset> DatasetFromReader(const ModelInstance& model, CsvReader& reader,
                                   const DatasetOptions& options) {
   Dataset data;
   data.table =
       InputRows(reader.name(), reader.header(), std::string(reader.RawHeader()),
                 options.keep_raw_rows);
+  if (Status s = reader.Where(options.where); !s.ok()) return s;
+  data.where = options.where;
   reader.RecordRows(&data.table);
   reader.ReportTo(options.progress);
   ReportProgress(options.progress, "reading", 0.0);
@@ -26,12 +39,19 @@ Result<Dataset> DatasetFromReader(const ModelInstance& model, CsvReader& reader,
       columns.reference.clear();
       columns.weight.clear();
     }
+    // Diagnostic columns the file has: captured row by row.
+    const std::vector<DiagnosticColumn>& diagnostics = columns.diagnostics;
+    data.diagnostics.resize(diagnostics.size());
+    for (size_t k = 0; k < diagnostics.size(); ++k) {
+      const int column = reader.ColumnIndex(diagnostics[k].name);
+      if (column >= 0) reader.Capture(column, &data.diagnostics[k]);
+    }
     PairReadOptions read;
     read.require_reference = options.require_truth && !options.ignore_truth;
     read.allow_missing_reference = options.allow_missing_truth;
     Result<PairObservations> pairs =
         ReadPairObservations(reader, columns, read);
-    if (!pairs.ok()) return pairs.status();
+    if (!pairs.ok()) return NothingSelected(reader, options, pairs.status());
     data.pairs = std::move(pairs).value();
   } else {
     EventColumns columns = model.event->columns();
@@ -44,9 +64,12 @@ Result<Dataset> DatasetFromReader(const ModelInstance& model, CsvReader& reader,
     read.require_shared_event = !options.ignore_truth;
     Result<EventObservations> events =
         ReadEventObservations(reader, columns, read);
-    if (!events.ok()) return events.status();
+    if (!events.ok()) {
+      return NothingSelected(reader, options, events.status());
+    }
     data.events = std::move(events).value();
   }
+  data.skipped_rows = reader.skipped();
   reader.RecordRows(nullptr);
   reader.ReportTo(nullptr);
   return data;

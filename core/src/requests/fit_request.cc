@@ -7,6 +7,7 @@
 #include "macrocal/faults.h"
 #include "macrocal/localisation.h"
 #include "macrocal/number_format.h"
+#include "requests/fit_advice.h"
 
 namespace macrocal {
 namespace {
@@ -62,6 +63,7 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
        request.exclude_faults.has_value());
   read.allow_missing_truth = options.method == Method::kAuto || localise;
   read.keep_raw_rows = request.keep_input_rows;
+  read.where = request.where;
   read.progress = request.progress;
   options.progress = request.progress;
   using Clock = std::chrono::steady_clock;
@@ -167,6 +169,17 @@ Result<FitOutcome> Fit(const Registry& registry, const FitRequest& request) {
   }
   out.timings.fit_seconds = seconds_since(t0);
   if (!aggregation_note.empty()) out.result.notes.push_back(aggregation_note);
+  for (std::string& note :
+       HeavyTailAdvice(out.residual, options.loss, model->residual_unit(),
+                       model->kind() == ObservationKind::kPairs)) {
+    out.result.notes.push_back(std::move(note));
+  }
+  if (model->pair && !out.aggregated && !localise) {
+    for (std::string& note : DiagnosticAdvice(
+             *data, out.residual, model->pair->columns().diagnostics)) {
+      out.result.notes.push_back(std::move(note));
+    }
+  }
   out.model = std::move(model).value();
   out.data = std::move(data).value();
   return out;

@@ -4,15 +4,19 @@
 // figures of docs/rssi-model.md (the `macrocal compare` tables) and what the
 // data say about the link direction. Skipped when the data are absent.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 
+#include "builtin/builtin_plugins.h"
 #include "macrocal/calibration.h"
 #include "macrocal/comparison.h"
 #include "macrocal/csv_table.h"
+#include "macrocal/fit_report.h"
+#include "macrocal/fit_request.h"
 #include "macrocal/pair_observation_io.h"
 #include "ranging/rssi_model.h"
 
@@ -168,6 +172,40 @@ TEST(RssiUtahOffice, TheLinkDirectionCannotBeToldApart) {
       EXPECT_NEAR(rb, 5.924, 0.001);
     }
   }
+}
+
+// --where phase=calibration --where channel=C (FitRequest::where) selects
+// the rows the docs' awk filter selects: the same 2976 readings, the same
+// parameters, byte for byte.
+TEST(RssiUtahOffice, WhereSelectsAChannelAndPhaseAsAwkDoes) {
+  if (!std::filesystem::exists(DataPath())) {
+    GTEST_SKIP() << DataPath() << " not found";
+  }
+  Result<CsvTable> table = Select("calibration", 11);
+  ASSERT_TRUE(table.ok());
+  const std::string selected =
+      (std::filesystem::temp_directory_path() /
+       ("macrocal_utah_where_" + std::to_string(::getpid()) + ".csv"))
+          .string();
+  std::ofstream(selected, std::ios::binary) << table->text();
+  FitRequest request;
+  request.model = "rssi";
+  request.model_options = {{"channel", 11}, {"tx_power", 4.5}};
+  request.input = selected;
+  Result<FitOutcome> awk = Fit(BuiltinRegistry(), request);
+  std::filesystem::remove(selected);
+  ASSERT_TRUE(awk.ok()) << awk.status().message();
+  request.input = DataPath();
+  request.where = {{"phase", "calibration"}, {"channel", "11"}};
+  Result<FitOutcome> where = Fit(BuiltinRegistry(), request);
+  ASSERT_TRUE(where.ok()) << where.status().message();
+  EXPECT_EQ(where->data.size(), 2976);
+  EXPECT_EQ(where->data.skipped_rows, 29760 - 2976);
+  EXPECT_EQ(FitParametersCsv(*where), FitParametersCsv(*awk));
+  // The first row kept is on line 2, and the lines of the rows kept are the
+  // file's.
+  EXPECT_EQ(where->data.table.LineNumber(0), 2);
+  EXPECT_GT(where->data.table.LineNumber(2975), 2976);
 }
 
 }  // namespace
