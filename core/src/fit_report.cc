@@ -9,6 +9,7 @@
 #include "macrocal/faults.h"
 #include "macrocal/number_format.h"
 #include "macrocal/observation_graph.h"
+#include "macrocal/row_filter.h"
 
 namespace macrocal {
 namespace {
@@ -132,6 +133,11 @@ std::string FitReportText(const FitOutcome& fit) {
     out << fit.data.size() << " observations, " << devices.size() << " devices";
   }
   out << "\n";
+  if (!fit.data.where.empty()) {
+    const int64_t kept = fit.data.table.num_rows();
+    out << "rows: " << kept << " of " << kept + fit.data.skipped_rows
+        << " input rows have " << RowConditionsText(fit.data.where) << "\n";
+  }
   if (fit.faults) {
     out << ExcludedFaultsSummary(*fit.faults) << "\n";
     for (const DeviceTest& d : fit.faults->flagged_devices) {
@@ -202,9 +208,44 @@ std::string FitReportText(const FitOutcome& fit) {
       fit.model.pair ? fit.model.pair->Report(devices, r.values)
                      : fit.model.event->Report(devices, r.values);
   for (const std::string& line : section.lines) out << line << "\n";
+  const DerivedQuantities derived =
+      fit.model.pair ? fit.model.pair->Derived(devices, r.values,
+                                               DerivedCovariance(r.uncertainty))
+                     : DerivedQuantities{};
+  for (const std::string& note : derived.notes) out << note << "\n";
+  std::vector<std::string> sources;  // after the device table
+  if (events) {
+    // The model's sources table: readings and the residual of the last
+    // reading (in input order) of every device.
+    DeviceSummary summary;
+    summary.devices = &devices;
+    summary.values = &r.values;
+    summary.covariance = DerivedCovariance(r.uncertainty);
+    summary.readings.assign(static_cast<size_t>(devices.size()), 0);
+    summary.last_residual.assign(static_cast<size_t>(devices.size()), NAN);
+    summary.residual_unit = unit;
+    std::vector<int64_t> last_row(static_cast<size_t>(devices.size()), -1);
+    const EventObservations& obs = fit.data.events;
+    for (int64_t i = 0; i < obs.size(); ++i) {
+      const double residual = i < static_cast<int64_t>(fit.residual.size())
+                                  ? fit.residual[static_cast<size_t>(i)]
+                                  : NAN;
+      if (!std::isfinite(residual)) continue;
+      const size_t d = static_cast<size_t>(obs.device[i]);
+      ++summary.readings[d];
+      if (obs.input_row[i] > last_row[d]) {
+        last_row[d] = obs.input_row[i];
+        summary.last_residual[d] = residual;
+      }
+    }
+    sources = fit.model.event->SourcesTable(summary);
+  }
   out << "\n" << (events ? kind : std::string("device"));
   for (const auto& s : specs) out << "\t" << s.name << " [" << s.unit << "]";
   for (const std::string& c : section.column_names) out << "\t" << c;
+  for (const DerivedQuantity& q : derived.quantities) {
+    out << "\t" << q.name << " [" << q.unit << "]";
+  }
   const PositionEstimates* positions =
       fit.positions ? &*fit.positions : nullptr;
   if (positions) {
@@ -235,6 +276,18 @@ std::string FitReportText(const FitOutcome& fit) {
     for (const auto& column : section.columns) {
       out << "\t" << column[static_cast<size_t>(d)];
     }
+    for (const DerivedQuantity& q : derived.quantities) {
+      const double x = q.value[static_cast<size_t>(d)];
+      const double sigma = q.sigma[static_cast<size_t>(d)];
+      out << "\t";
+      if (!std::isfinite(x)) {
+        out << "unidentified";
+        continue;
+      }
+      out << (q.integer ? std::to_string(std::llround(x))
+                        : ReportValue(x, sigma));
+      if (sigma > 0) out << " ± " << FormatSignificant(sigma, 2);
+    }
     for (int a = 0; positions && a < positions->dimension; ++a) {
       const size_t k = static_cast<size_t>(d) * positions->dimension + a;
       const PositionStatus status = positions->status[d];
@@ -250,6 +303,8 @@ std::string FitReportText(const FitOutcome& fit) {
     }
     out << "\n";
   }
+  if (!sources.empty()) out << "\n";
+  for (const std::string& line : sources) out << line << "\n";
   return out.str();
 }
 

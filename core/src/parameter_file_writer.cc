@@ -1,7 +1,9 @@
 // Writing the parameter file (macrocal/parameter_file.h): the JSON document,
 // whole or one device at a time, and the long CSV form.
 #include <cmath>
+#include <limits>
 #include <sstream>
+#include <string>
 #include <utility>
 
 #include "macrocal/csv_table.h"
@@ -9,6 +11,7 @@
 #include "macrocal/number_format.h"
 #include "macrocal/observation_graph.h"
 #include "macrocal/parameter_file.h"
+#include "macrocal/version.h"
 #include "parameter_file_format.h"
 
 namespace macrocal {
@@ -49,6 +52,26 @@ nlohmann::json DeviceJson(const ParameterReport& report, int32_t d) {
                  {"component", report.component[static_cast<size_t>(d)]},
                  {"observations", std::move(counts)},
                  {"parameters", std::move(p)}};
+  if (!report.derived.quantities.empty()) {
+    // Model::Derived: value (rounded for a register), unrounded, σ, unit.
+    json derived = json::object();
+    for (const DerivedQuantity& q : report.derived.quantities) {
+      const double x = q.value[static_cast<size_t>(d)];
+      const double s = q.sigma[static_cast<size_t>(d)];
+      json v = {{"unit", q.unit}};
+      if (!std::isfinite(x)) {
+        v["value"] = nullptr;
+      } else if (q.integer) {
+        v["value"] = static_cast<int64_t>(std::llround(x));
+        v["unrounded"] = x;
+      } else {
+        v["value"] = x;
+      }
+      v["sigma"] = std::isfinite(s) ? json(s) : json(nullptr);
+      derived[q.name] = std::move(v);
+    }
+    device["derived"] = std::move(derived);
+  }
   if (u.available) {
     // Correlation matrix of the device's parameters (declaration order),
     // null where a parameter has no σ > 0.
@@ -77,7 +100,8 @@ nlohmann::json ParametersHeadJson(const ParameterReport& report) {
   json j;
   j["format"] = kFormat;
   j["version"] = kVersion;
-  j["program"] = std::string("macrocal ") + MACROCAL_VERSION;
+  j["program"] = std::string("macrocal ") + MacrocalVersion();
+  j["macrocal_version"] = MacrocalVersion();
   j["model"] = {{"name", report.model_name},
                 {"options", report.model_options},
                 {"observations", report.observation_kind}};
@@ -175,6 +199,18 @@ nlohmann::json ParametersHeadJson(const ParameterReport& report) {
   for (const auto& [key, value] : report.extra_fit.items()) {
     j["fit"][key] = value;
   }
+  if (!report.derived.quantities.empty()) {
+    // What the devices' "derived" values are (Model::Derived).
+    json quantities = json::array();
+    for (const DerivedQuantity& q : report.derived.quantities) {
+      quantities.push_back({{"name", q.name},
+                            {"unit", q.unit},
+                            {"description", q.description},
+                            {"integer", q.integer}});
+    }
+    j["quantities"] = {{"derived", std::move(quantities)},
+                       {"notes", report.derived.notes}};
+  }
   return j;
 }
 
@@ -259,8 +295,31 @@ std::string ParametersToCsv(const ParameterReport& report) {
       }
       out << '\n';
     }
+    // Derived quantities (Model::Derived) as rows of status "derived".
+    for (const DerivedQuantity& q : report.derived.quantities) {
+      const double x = q.value[static_cast<size_t>(d)];
+      const double s = q.sigma[static_cast<size_t>(d)];
+      out << CsvEscape(devices.name(d)) << ',' << CsvEscape(q.name) << ',';
+      if (std::isfinite(x)) {
+        out << (q.integer ? std::to_string(std::llround(x))
+                          : FormatShortest(x));
+      }
+      out << ',' << CsvEscape(q.unit) << ",derived";
+      if (u.available) {
+        out << ',';
+        if (std::isfinite(s)) out << FormatShortest(s);
+      }
+      out << '\n';
+    }
   }
   return out.str();
+}
+
+SlotCovariance DerivedCovariance(const ParameterUncertainty& u) {
+  return [&u](int32_t device, int a, int b) {
+    return u.available ? u.Covariance(device, a, b)
+                       : std::numeric_limits<double>::quiet_NaN();
+  };
 }
 
 ParameterReport PairParameterReport(const Model& model,
@@ -283,6 +342,8 @@ ParameterReport PairParameterReport(const Model& model,
   r.result = &result;
   r.residual_unit = model.residual_unit();
   r.nonlinear = model.nonlinear();
+  r.derived = model.Derived(obs.devices, result.values,
+                            DerivedCovariance(result.uncertainty));
   return r;
 }
 

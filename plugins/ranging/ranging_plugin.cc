@@ -39,6 +39,15 @@ std::vector<OptionSpec> TofOptionSpecs() {
            false,
            "hold every gain at 1/2: bias-only calibration",
            {},
+           false},
+          {"units",
+           Type::kString,
+           "distance",
+           "dw1000: also give each device's antenna delay as integer DW1000 "
+           "TX and RX register values (the bias, sign flipped, in units of "
+           "c/(128*499.2 MHz), split equally between TX and RX; unit m, cm "
+           "or mm)",
+           {"distance", "dw1000"},
            false}};
 }
 

@@ -1,11 +1,19 @@
 #include "ranging/tof_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "macrocal/number_format.h"
 
 namespace macrocal::ranging {
+
+double MetresPerUnit(const std::string& unit) {
+  if (unit == "m") return 1.0;
+  if (unit == "cm") return 0.01;
+  if (unit == "mm") return 0.001;
+  return 0.0;
+}
 
 TofModel::TofModel(TofOptions options) : options_(std::move(options)) {
   const std::string& u = options_.unit;
@@ -46,10 +54,20 @@ Result<std::unique_ptr<Model>> TofModel::Create(const nlohmann::json& json) {
       options.tie_tx_rx = value.get<bool>();
     } else if (key == "fixed_gain" && value.is_boolean()) {
       options.fixed_gain = value.get<bool>();
+    } else if (key == "units" && value.is_string() &&
+               (value == "distance" || value == "dw1000")) {
+      options.dw1000 = value == "dw1000";
     } else {
-      return InvalidArgument("tof model: unknown or mistyped option '" + key +
-                             "' (options: unit, tie_tx_rx, fixed_gain)");
+      return InvalidArgument(
+          "tof model: unknown or mistyped option '" + key +
+          "' (options: unit, tie_tx_rx, fixed_gain, units=distance|dw1000)");
     }
+  }
+  if (options.dw1000 && MetresPerUnit(options.unit) == 0) {
+    return InvalidArgument(
+        "tof model: units=dw1000 needs the distance unit "
+        "m, cm or mm (unit is '" +
+        options.unit + "')");
   }
   return std::unique_ptr<Model>(new TofModel(std::move(options)));
 }
@@ -65,7 +83,18 @@ PairColumns RangingColumns() {
   return c;
 }
 
-PairColumns TofModel::columns() const { return RangingColumns(); }
+PairColumns TofModel::columns() const {
+  PairColumns c = RangingColumns();
+  // A UWB radio's range bias grows with the received power (Decawave
+  // APS011): advise when the residuals follow it.
+  c.diagnostics = {
+      {"receive_power", "dBm", 10.0,
+       "the residuals correlate with receive_power, which spans {spread}: "
+       "the range bias depends on the received power (a UWB radio's range "
+       "bias changes with the signal level, Decawave APS011); calibrate at "
+       "the power of use, or correct the ranges for it first"}};
+  return c;
+}
 
 std::vector<GaugeDirection> TofModel::declared_gauge() const {
   return {{"tx_bias + c, rx_bias - c", {1, -1, 0, 0}},
@@ -81,9 +110,12 @@ ParameterConstraints TofModel::constraints() const {
 }
 
 nlohmann::json TofModel::options() const {
-  return {{"unit", options_.unit},
-          {"tie_tx_rx", options_.tie_tx_rx},
-          {"fixed_gain", options_.fixed_gain}};
+  nlohmann::json j = {{"unit", options_.unit},
+                      {"tie_tx_rx", options_.tie_tx_rx},
+                      {"fixed_gain", options_.fixed_gain}};
+  // Only when set: files of fits without it stay as they were.
+  if (options_.dw1000) j["units"] = "dw1000";
+  return j;
 }
 
 Status TofModel::Linearize(const PairObservations& obs,
@@ -158,6 +190,77 @@ std::vector<std::string> TofModel::PlausibilityNotes(
           "), so a longer reading would give a shorter distance; the data may "
           "not determine the gains (check the readings and truth, or hold "
           "the gains)"};
+}
+
+}  // namespace macrocal::ranging
+
+namespace macrocal::ranging {
+
+DerivedQuantities TofModel::Derived(const DeviceRegistry& devices,
+                                    const ParameterValues& values,
+                                    const SlotCovariance& covariance) const {
+  if (!options_.dw1000) return {};
+  // The device's contribution to every two-way range it is part of: its
+  // bias (tied) or the mean of its tx and rx biases, in register units with
+  // the sign flipped (a positive delay makes ranges longer, the bias
+  // shortens them). The same value goes to TX and RX (APS014's equal split:
+  // the range error of a pair is (TX_a + RX_a + TX_b + RX_b) / 2).
+  const double units_per_unit =
+      MetresPerUnit(options_.unit) / kDw1000UnitMetres;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  DerivedQuantity tx{"tx_antenna_delay",
+                     "DW1000",
+                     "TX antenna delay register (TX_ANTD)",
+                     true,
+                     {},
+                     {}};
+  DerivedQuantity rx{"rx_antenna_delay",
+                     "DW1000",
+                     "RX antenna delay register (LDE_RXANTD)",
+                     true,
+                     {},
+                     {}};
+  for (int32_t d = 0; d < devices.size(); ++d) {
+    double value = nan, sigma = nan;
+    if (values.usable(d, kTxBias) && values.usable(d, kRxBias)) {
+      const double mean =
+          0.5 * (values.value(d, kTxBias) + values.value(d, kRxBias));
+      value = -mean * units_per_unit;
+      // var((a + b) / 2) = (var a + var b + 2 cov ab) / 4.
+      const double var = covariance(d, kTxBias, kTxBias) +
+                         covariance(d, kRxBias, kRxBias) +
+                         2 * covariance(d, kTxBias, kRxBias);
+      if (std::isfinite(var)) {
+        sigma = 0.5 * std::sqrt(std::max(var, 0.0)) * units_per_unit;
+      }
+    }
+    tx.value.push_back(value);
+    tx.sigma.push_back(sigma);
+    rx.value.push_back(value);
+    rx.sigma.push_back(sigma);
+  }
+  DerivedQuantities out;
+  out.quantities = {std::move(tx), std::move(rx)};
+  out.notes.push_back(
+      "DW1000 antenna delays: tx_antenna_delay and rx_antenna_delay are "
+      "register values in DW1000 time units (1/(128 * 499.2 MHz) = 15.65 ps, "
+      "c/(128 * 499.2 MHz) = " +
+      FormatSignificant(kDw1000UnitMetres * 1000.0, 6) + " mm of range): " +
+      std::string(options_.tie_tx_rx ? "each device's bias"
+                                     : "the mean of each device's tx_bias and "
+                                       "rx_bias (its contribution to a "
+                                       "two-way range)") +
+      " with the sign flipped, rounded, split equally between TX and RX "
+      "(Decawave APS014); σ in the same units. They add to the delays in "
+      "force when the ranges were measured (with delays of 0 they are the "
+      "values to write)");
+  if (!options_.fixed_gain) {
+    out.notes.push_back(
+        "DW1000 antenna delays: the gains were estimated, and a DW1000 has no "
+        "register for a gain: the delays alone do not reproduce this fit "
+        "(fit with --fixed-gain for delays to flash)");
+  }
+  return out;
 }
 
 }  // namespace macrocal::ranging

@@ -23,6 +23,16 @@
 //               antenna delay is one number per device. Removes the gauge on
 //               networks with odd cycles.
 //   fixed_gain  hold every gain at ½ (bias-only calibration).
+//   units       "distance" (default), or "dw1000": also give every device's
+//               antenna delay as Decawave DW1000 register values (integer
+//               TX and RX delays, Derived; docs/tof-model.md): the bias
+//               with its sign flipped in units of 1/(128 · 499.2 MHz) of
+//               time of flight, c/(128 · 499.2 MHz) ≈ 4.6917 mm of range,
+//               split equally between TX and RX (Decawave APS014). Needs
+//               the unit m, cm or mm.
+//
+// Files with a column `receive_power` (dBm) get a note when the residuals
+// depend on it (DiagnosticColumn).
 #ifndef MACROCAL_PLUGINS_RANGING_TOF_MODEL_H_
 #define MACROCAL_PLUGINS_RANGING_TOF_MODEL_H_
 
@@ -39,7 +49,15 @@ struct TofOptions {
   std::string unit = "m";
   bool tie_tx_rx = false;
   bool fixed_gain = false;
+  bool dw1000 = false;  // units=dw1000
 };
+
+// The range of one DW1000 time unit, 1/(128 · 499.2 MHz) of time of
+// flight: c / (128 · 499.2e6) m.
+inline constexpr double kDw1000UnitMetres = 299792458.0 / (128.0 * 499.2e6);
+
+// Metres per distance unit: m, cm, mm; 0 for any other label.
+double MetresPerUnit(const std::string& unit);
 
 // The CSV layout of ranging observations: transmitter, receiver, measured,
 // truth (> 0), weight. Shared by the tof and tof-full models.
@@ -77,6 +95,10 @@ class TofModel : public Model {
   std::vector<std::string> PlausibilityNotes(
       const PairObservations& observations,
       const ParameterValues& values) const override;
+  // units=dw1000: tx_antenna_delay and rx_antenna_delay (DW1000 units).
+  DerivedQuantities Derived(const DeviceRegistry& devices,
+                            const ParameterValues& values,
+                            const SlotCovariance& covariance) const override;
 
  private:
   TofOptions options_;

@@ -106,6 +106,16 @@ class EventModel {
     return {};
   }
 
+  // A table of the devices in the manner of `chronyc sources` for the text
+  // report (one line per entry, header first; DeviceSummary), e.g. a
+  // clock's offset and skew with their σ, readings and last residual.
+  // Default: none.
+  virtual std::vector<std::string> SourcesTable(
+      const DeviceSummary& summary) const {
+    (void)summary;
+    return {};
+  }
+
   int num_parameters() const { return static_cast<int>(parameters().size()); }
   int SlotIndex(const std::string& parameter_name) const;
 };

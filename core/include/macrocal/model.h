@@ -36,6 +36,7 @@
 #ifndef MACROCAL_MODEL_H_
 #define MACROCAL_MODEL_H_
 
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -102,6 +103,18 @@ struct ParameterConstraints {
   std::vector<int> shared_slots;
 };
 
+// A column a model reads when it is there, only to advise: when its values
+// spread widely (the 5th to the 95th percentile over the rows fitted span
+// at least `wide_spread`, in `unit`) and the fit's residuals correlate with
+// it (|Spearman rho| >= 0.3), the fit has a note with `advice`. E.g. a UWB
+// range's receive power.
+struct DiagnosticColumn {
+  std::string name;
+  std::string unit;
+  double wide_spread = 0;
+  std::string advice;
+};
+
 // How a pair observation is laid out in a CSV file.
 struct PairColumns {
   std::string source = "source";
@@ -110,6 +123,8 @@ struct PairColumns {
   std::string reference = "reference";  // optional column
   std::string weight = "weight";        // optional column
   bool reference_must_be_positive = false;
+  // Columns read when the file has them, only to advise (DiagnosticColumn).
+  std::vector<DiagnosticColumn> diagnostics;
 };
 
 // A model's own part of the readable fit report: lines after the notes
@@ -119,6 +134,39 @@ struct ReportSection {
   std::vector<std::string> lines;
   std::vector<std::string> column_names;
   std::vector<std::vector<std::string>> columns;  // per column, per device
+};
+
+// A quantity derived from each device's parameters (Model::Derived).
+struct DerivedQuantity {
+  std::string name;  // e.g. "tx_antenna_delay"
+  std::string unit;  // e.g. "DW1000"
+  std::string description;
+  // Written rounded to the nearest integer (a register value); the JSON
+  // parameter file keeps the unrounded value too.
+  bool integer = false;
+  std::vector<double> value;  // per device; NaN: not available
+  std::vector<double> sigma;  // per device; NaN: no standard error
+};
+
+struct DerivedQuantities {
+  std::vector<DerivedQuantity> quantities;
+  // How they are derived and what they leave out, for the report.
+  std::vector<std::string> notes;
+};
+
+// Covariance of slots a and b of device d; NaN without standard errors.
+using SlotCovariance = std::function<double(int32_t device, int a, int b)>;
+
+// What a fit knows of each device, for a model's summary table
+// (EventModel::SourcesTable).
+struct DeviceSummary {
+  const DeviceRegistry* devices = nullptr;
+  const ParameterValues* values = nullptr;
+  SlotCovariance covariance;
+  std::vector<int64_t> readings;      // per device: readings fitted
+  std::vector<double> last_residual;  // per device: of its last reading
+                                      // in input order (NaN: none)
+  std::string residual_unit;
 };
 
 struct Term {
@@ -234,6 +282,20 @@ class Model {
                                const ParameterValues& values) const {
     (void)devices;
     (void)values;
+    return {};
+  }
+
+  // Quantities per device derived from its parameters in a unit the user
+  // needs elsewhere (DerivedQuantities, e.g. a radio's antenna-delay
+  // registers), written beside the parameters in the text report and the
+  // parameter files. `covariance(d, a, b)`: of slots a and b of device d,
+  // NaN without standard errors. Default: none.
+  virtual DerivedQuantities Derived(const DeviceRegistry& devices,
+                                    const ParameterValues& values,
+                                    const SlotCovariance& covariance) const {
+    (void)devices;
+    (void)values;
+    (void)covariance;
     return {};
   }
 

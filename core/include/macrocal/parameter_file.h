@@ -38,6 +38,8 @@ struct ParameterReport {
   std::string residual_unit;
   bool nonlinear = false;
   nlohmann::json extra_fit = nlohmann::json::object();  // more "fit" fields
+  // Model::Derived: written per device beside the parameters.
+  DerivedQuantities derived;
 };
 
 nlohmann::json ParametersToJson(const ParameterReport& report);
@@ -49,6 +51,9 @@ std::string ParametersToJsonText(
     const ParameterReport& report,
     const nlohmann::json& extra = nlohmann::json::object());
 std::string ParametersToCsv(const ParameterReport& report);
+// The covariance of a fit's parameters for Model::Derived (NaN without
+// standard errors); `u` must outlive it.
+SlotCovariance DerivedCovariance(const ParameterUncertainty& u);
 // The report of a pair model fitted to `observations`.
 ParameterReport PairParameterReport(const Model& model,
                                     const PairObservations& observations,

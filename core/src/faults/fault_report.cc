@@ -6,6 +6,7 @@
 
 #include "macrocal/faults.h"
 #include "macrocal/number_format.h"
+#include "macrocal/version.h"
 
 namespace macrocal {
 namespace {
@@ -127,6 +128,7 @@ std::string FaultReportText(const FaultReport& report) {
 
 std::string FaultReportJson(const FaultReport& report) {
   Json j;
+  j["macrocal_version"] = MacrocalVersion();
   j["model"] = report.model;
   if (!report.calibration.empty()) j["calibration"] = report.calibration;
   j["unit"] = report.unit;

@@ -8,6 +8,7 @@
 #include "macrocal/event_comparison.h"
 #include "macrocal/model_instance.h"
 #include "macrocal/number_format.h"
+#include "macrocal/version.h"
 
 namespace macrocal {
 namespace {
@@ -155,6 +156,7 @@ Result<CompareOutcome> Compare(const Registry& registry,
   DatasetOptions read;
   read.progress = request.progress;
   read.require_truth = model->kind() == ObservationKind::kPairs;
+  read.where = request.where;
   Result<Dataset> data = ReadDataset(*model, request.input, read);
   if (!data.ok()) return data.status();
   out.input_rows = data->size();
@@ -313,7 +315,8 @@ nlohmann::ordered_json CompareJson(const CompareOutcome& c) {
     }
     methods[r.label] = std::move(m);
   }
-  return {{"input", c.input},
+  return {{"macrocal_version", MacrocalVersion()},
+          {"input", c.input},
           {"model", {{"name", c.model}, {"options", c.model_options}}},
           {"kind", ToString(c.kind)},
           {"observations", c.observations},

@@ -1,6 +1,7 @@
 #include "macrocal/simulate_request.h"
 
 #include "macrocal/fault_injection.h"
+#include "macrocal/version.h"
 
 namespace macrocal {
 
@@ -36,6 +37,8 @@ Result<Simulated> Simulate(const Registry& registry, const std::string& layout,
   Result<Simulated> sim = (*plugin)->run(*checked);
   if (!sim.ok()) return sim.status();
   if (Status s = InjectFaults(*injection, &*sim); !s.ok()) return s;
+  if (sim->truth.is_object())
+    sim->truth["macrocal_version"] = MacrocalVersion();
   std::vector<double>().swap(sim->targets.noise_sd);  // can be large
   return sim;
 }

@@ -1,0 +1,7 @@
+#include "macrocal/version.h"
+
+namespace macrocal {
+
+const char* MacrocalVersion() { return MACROCAL_VERSION; }
+
+}  // namespace macrocal
