@@ -16,6 +16,7 @@ namespace {
 struct ApplyArgs {
   const Registry* registry = nullptr;
   ApplyRequest request;
+  std::vector<std::string> where;
   std::string output = "-";
   ProgressFlags progress;
 };
@@ -34,6 +35,9 @@ int RunApply(const ApplyArgs& args) {
   }
   std::unique_ptr<ProgressLine> progress = args.progress.MakeSink();
   ApplyRequest request = args.request;
+  Result<std::vector<RowCondition>> where = ParseWhere(args.where);
+  if (!where.ok()) return Fail(cmd, where.status());
+  request.where = *where;
   request.progress = progress.get();
   Result<ApplyOutcome> applied = Apply(*args.registry, request);
   progress.reset();  // ends the progress line
@@ -62,6 +66,7 @@ void AddApplyCommand(CLI::App& app, const CommandLine& line, Action* run) {
       ->required();
   cmd->add_option("-o,--output", args->output, "output CSV ('-' = stdout)")
       ->capture_default_str();
+  AddWhereFlag(cmd, &args->where);
   cmd->add_option("--column", args->request.column, "name of the added column")
       ->capture_default_str();
   args->progress.Add(cmd);

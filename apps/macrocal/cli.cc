@@ -1,5 +1,6 @@
 #include "cli.h"
 
+#include <algorithm>
 #include <exception>
 #include <iostream>
 #include <new>
@@ -7,6 +8,7 @@
 #include <string>
 
 #include "commands.h"
+#include "help.h"
 
 namespace macrocal::cli {
 namespace {
@@ -55,6 +57,29 @@ int RunCli(int argc, char** argv, const Registry& registry) {
     AddCompareCommand(app, line, &run);
     AddFaultsCommand(app, line, &run);
     AddModelsCommand(app, line, &run);
+    AddDocsCommands(app, line, &run);
+    app.footer(TopHelpFooter(registry));
+    for (CLI::App* cmd : app.get_subcommands([](CLI::App*) { return true; })) {
+      const std::string& name = cmd->get_name();
+      if (name == "fit" || name == "compare" || name == "faults") {
+        cmd->footer(ModelsHelp(registry));
+      } else if (name == "simulate") {
+        cmd->footer(LayoutsHelp(registry));
+      }
+    }
+    if (argc >= 2 && std::string(argv[1]) == "--help-all") {
+      std::cout << HelpAll(app);
+      return 0;
+    }
+    // The first word names the command: an unknown one is said as such.
+    const auto commands = app.get_subcommands([](CLI::App*) { return true; });
+    if (argc >= 2 && argv[1][0] != '-' &&
+        std::none_of(commands.begin(), commands.end(), [&](CLI::App* cmd) {
+          return cmd->get_name() == argv[1];
+        })) {
+      std::cerr << UnknownCommand(app, argv[1]) << "\n";
+      return 2;
+    }
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);

@@ -61,7 +61,8 @@ std::string PluginFlagName(const std::string& option, const std::string& plugin,
       "output",      "params",      "prior",
       "prior_file",  "reference",   "reference_receiver",
       "residuals",   "seed",        "sigma_from_weights",
-      "strict",      "uncertainty", "exclude_faults"};
+      "strict",      "uncertainty", "exclude_faults",
+      "where"};
   static const std::set<std::string> kLayoutCommandFlags = {
       "help", "option", "output", "truth_params"};
   const auto& taken = layout ? kLayoutCommandFlags : kModelCommandFlags;
@@ -174,6 +175,42 @@ std::string AddNamedModelFlags(CLI::App* cmd, int argc, char** argv,
     flags->Add(cmd, {}, "");
   }
   return model;
+}
+
+void AddWhereFlag(CLI::App* cmd, std::vector<std::string>* specs) {
+  cmd->add_option("--where", *specs,
+                  "COLUMN=VALUE: use only the input rows where the column has "
+                  "this value (as text, or equal as numbers); repeatable, "
+                  "every condition must hold")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+
+Result<std::vector<RowCondition>> ParseWhere(
+    const std::vector<std::string>& specs) {
+  std::vector<RowCondition> conditions;
+  for (const std::string& spec : specs) {
+    Result<RowCondition> c = ParseRowCondition(spec);
+    if (!c.ok()) return c.status();
+    conditions.push_back(std::move(c).value());
+  }
+  return conditions;
+}
+
+void OptionsText(const std::vector<OptionSpec>& specs, const std::string& owner,
+                 bool layout, std::ostream& out) {
+  for (const OptionSpec& s : specs) {
+    out << "    "
+        << (s.from_data ? s.name : PluginFlagName(s.name, owner, layout))
+        << " (" << ToString(s.type);
+    if (!s.default_value.is_null()) {
+      out << ", default "
+          << (s.default_value.is_string() ? s.default_value.get<std::string>()
+                                          : s.default_value.dump());
+    }
+    out << "): " << s.help << (s.from_data ? " [filled from the data]" : "")
+        << "\n";
+  }
 }
 
 }  // namespace macrocal::cli

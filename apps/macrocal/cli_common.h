@@ -6,10 +6,12 @@
 #include <CLI/CLI.hpp>
 #include <deque>
 #include <nlohmann/json.hpp>
+#include <ostream>
 #include <string>
 #include <vector>
 
 #include "macrocal/registry.h"
+#include "macrocal/row_filter.h"
 #include "macrocal/status.h"
 
 namespace macrocal::cli {
@@ -52,6 +54,16 @@ class PluginFlags {
   std::deque<Flag> flags_;
   std::vector<std::string> options_;  // --option key=value
 };
+
+// One line per option of a plugin: "    --flag (type, default D): help".
+void OptionsText(const std::vector<OptionSpec>& specs, const std::string& owner,
+                 bool layout, std::ostream& out);
+
+// `--where COLUMN=VALUE` (repeatable) on `cmd`, into *specs.
+void AddWhereFlag(CLI::App* cmd, std::vector<std::string>* specs);
+// The conditions of --where (row_filter.h).
+Result<std::vector<RowCondition>> ParseWhere(
+    const std::vector<std::string>& specs);
 
 // Which model (fit, compare) or layout (simulate) the command line names,
 // read before parsing so that its flags can be added: the value of

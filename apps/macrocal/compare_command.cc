@@ -25,6 +25,7 @@ struct CompareArgs {
   std::string folds = "5";
   uint64_t seed = 1;
   std::string input;
+  std::vector<std::string> where;
   std::string output = "-";
   std::string format = "text";
   std::string reference;
@@ -70,6 +71,9 @@ int RunCompare(const CompareArgs& args) {
   if (!options.ok()) return Fail(cmd, options.status());
   request.model_options = *options;
   request.input = args.input;
+  Result<std::vector<RowCondition>> where = ParseWhere(args.where);
+  if (!where.ok()) return Fail(cmd, where.status());
+  request.where = *where;
   request.positions = args.positions;
   request.constraints = args.constraints;
   for (const std::string& name : args.methods) {
@@ -170,6 +174,7 @@ void AddCompareCommand(CLI::App& app, const CommandLine& line, Action* run) {
                   "repeated measurements (pair models): none, mean or median "
                   "per directed pair and known answer")
       ->capture_default_str();
+  AddWhereFlag(cmd, &args->where);
   cmd->add_option("input", args->input, "observations CSV ('-' = stdin)")
       ->required();
   cmd->add_option("-o,--output", args->output, "output file ('-' = stdout)")

@@ -18,6 +18,7 @@ struct FaultsArgs {
   std::string model;  // empty: the registry's default model
   PluginFlags model_flags;
   std::string input;
+  std::vector<std::string> where;
   std::string output = "-";
   std::string format = "text";
   FaultFlags faults;
@@ -58,6 +59,9 @@ int RunAgainstCalibration(const FaultsArgs& args,
   CalibrationTestRequest request;
   request.params = args.params;
   request.input = args.input;
+  Result<std::vector<RowCondition>> where = ParseWhere(args.where);
+  if (!where.ok()) return Fail(cmd, where.status());
+  request.where = *where;
   if (args.model_option->count() > 0) request.model = args.model;
   request.model_options = model_options;
   request.sigma = args.constraints.sigma_from_weights
@@ -105,6 +109,9 @@ int RunFaults(const FaultsArgs& args) {
   }
   request.model_options = *options;
   request.input = args.input;
+  Result<std::vector<RowCondition>> where = ParseWhere(args.where);
+  if (!where.ok()) return Fail(cmd, where.status());
+  request.where = *where;
   if (Status s = args.constraints.Apply(&request.calibration); !s.ok()) {
     return Fail(cmd, s);
   }
@@ -129,6 +136,7 @@ void AddFaultsCommand(CLI::App& app, const CommandLine& line, Action* run) {
                       "the model (macrocal models lists them; with --params: "
                       "the file's)")
           ->capture_default_str();
+  AddWhereFlag(cmd, &args->where);
   cmd->add_option("input", args->input, "observations CSV ('-' = stdin)")
       ->required();
   cmd->add_option("-o,--output", args->output, "output file ('-' = stdout)")

@@ -27,6 +27,7 @@ struct FitArgs {
   std::string reference;
   std::string reference_receiver;
   std::string input;
+  std::vector<std::string> where;
   std::string output = "-";
   std::string format = "auto";
   std::string loss = "squared";
@@ -66,6 +67,9 @@ int RunFit(const FitArgs& args) {
   if (!options.ok()) return Fail(cmd, options.status());
   request.model_options = *options;
   request.input = args.input;
+  Result<std::vector<RowCondition>> where = ParseWhere(args.where);
+  if (!where.ok()) return Fail(cmd, where.status());
+  request.where = *where;
   CalibrationOptions& copt = request.calibration;
   if (!args.method.empty()) {
     Result<Method> method = ParseMethod(args.method);
@@ -196,6 +200,7 @@ void AddFitCommand(CLI::App& app, const CommandLine& line, Action* run) {
                   "iterative: reference receiver");
   cmd->add_option("input", args->input, "observations CSV ('-' = stdin)")
       ->required();
+  AddWhereFlag(cmd, &args->where);
   cmd->add_option("-o,--output", args->output, "output file ('-' = stdout)")
       ->capture_default_str();
   cmd->add_option("--format", args->format,

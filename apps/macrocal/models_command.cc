@@ -7,6 +7,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "macrocal/model_instance.h"
+#include "macrocal/version.h"
 
 namespace macrocal::cli {
 namespace {
@@ -31,22 +32,6 @@ nlohmann::ordered_json OptionsJson(const std::vector<OptionSpec>& specs,
     out.push_back(std::move(o));
   }
   return out;
-}
-
-void OptionsText(const std::vector<OptionSpec>& specs, const std::string& owner,
-                 bool layout, std::ostream& out) {
-  for (const OptionSpec& s : specs) {
-    out << "    "
-        << (s.from_data ? s.name : PluginFlagName(s.name, owner, layout))
-        << " (" << ToString(s.type);
-    if (!s.default_value.is_null()) {
-      out << ", default "
-          << (s.default_value.is_string() ? s.default_value.get<std::string>()
-                                          : s.default_value.dump());
-    }
-    out << "): " << s.help << (s.from_data ? " [filled from the data]" : "")
-        << "\n";
-  }
 }
 
 int RunModels(const ModelsArgs& args) {
@@ -99,7 +84,8 @@ int RunModels(const ModelsArgs& args) {
                        {"options", OptionsJson(s->options, s->layout, true)}});
   }
   if (args.format == "json") {
-    std::cout << nlohmann::ordered_json{{"models", models},
+    std::cout << nlohmann::ordered_json{{"macrocal_version", MacrocalVersion()},
+                                        {"models", models},
                                         {"layouts", layouts}}
                      .dump(2)
               << "\n";

@@ -284,4 +284,108 @@ ReportSection ClockModel::Report(const DeviceRegistry& devices,
   return r;
 }
 
+namespace {
+
+// A time as chronyc prints it: whole ns, us, ms or s, the smallest unit in
+// which it has at most four digits; "-" when not finite.
+std::string ChronyTime(double seconds, bool sign) {
+  if (!std::isfinite(seconds)) return "-";
+  const double a = std::abs(seconds);
+  const char* unit = "s";
+  double scaled = seconds;
+  if (a < 9999.5e-9) {
+    unit = "ns";
+    scaled = seconds * 1e9;
+  } else if (a < 9999.5e-6) {
+    unit = "us";
+    scaled = seconds * 1e6;
+  } else if (a < 9999.5e-3) {
+    unit = "ms";
+    scaled = seconds * 1e3;
+  }
+  const long long whole = std::llround(scaled);
+  std::string text = std::to_string(whole);
+  if (sign && whole >= 0) text = "+" + text;
+  return text + unit;
+}
+
+std::string Padded(const std::string& text, size_t width, bool left) {
+  // Widths count code points: "±" is two bytes.
+  size_t shown = 0;
+  for (unsigned char c : text) shown += (c & 0xC0) != 0x80;
+  if (shown >= width) return text;
+  const std::string pad(width - shown, ' ');
+  return left ? text + pad : pad + text;
+}
+
+}  // namespace
+
+std::vector<std::string> ClockModel::SourcesTable(
+    const DeviceSummary& summary) const {
+  const double to_seconds = options_.unit == "s" ? 1.0 : 1e-9;
+  const DeviceRegistry& devices = *summary.devices;
+  const ParameterValues& values = *summary.values;
+  size_t name_width = 5;
+  for (int32_t d = 0; d < devices.size(); ++d) {
+    name_width = std::max(name_width, devices.name(d).size());
+  }
+  std::vector<std::string> lines;
+  lines.push_back(
+      "sources (as chronyc sources; offset and skew ± one standard error, "
+      "Last = residual of the clock's last reading):");
+  const std::string header =
+      Padded("Clock", name_width, true) + "  " + Padded("Offset", 8, false) +
+      "  " + Padded("± σ", 7, false) + "  " + Padded("Skew ppm", 10, false) +
+      "  " + Padded("± σ", 8, false) + "  " + Padded("Readings", 8, false) +
+      "  " + Padded("Last", 8, false);
+  lines.push_back(header);
+  lines.push_back(std::string(
+      name_width + 2 + 8 + 2 + 7 + 2 + 10 + 2 + 8 + 2 + 8 + 2 + 8, '='));
+  auto sigma_of = [&](int32_t d, int slot) {
+    const double v = summary.covariance(d, slot, slot);
+    return std::isfinite(v) && v >= 0
+               ? std::sqrt(v)
+               : std::numeric_limits<double>::quiet_NaN();
+  };
+  for (int32_t d = 0; d < devices.size(); ++d) {
+    const bool has_offset = values.usable(d, kOffset);
+    const bool has_skew = values.usable(d, kSkew);
+    const double offset_sigma = sigma_of(d, kOffset);
+    const double skew_sigma = sigma_of(d, kSkew);
+    std::string skew = "?", skew_pm = "";
+    if (has_skew) {
+      skew = FormatFixed(values.value(d, kSkew), 4);
+      if (values.value(d, kSkew) >= 0) skew = "+" + skew;
+      if (values.status(d, kSkew) != ParameterStatus::kEstimated) {
+        skew_pm = ToString(values.status(d, kSkew));
+      } else if (std::isfinite(skew_sigma)) {
+        skew_pm = "±" + FormatSignificant(skew_sigma, 2);
+      }
+    }
+    std::string offset_pm;
+    if (has_offset &&
+        values.status(d, kOffset) != ParameterStatus::kEstimated) {
+      offset_pm = ToString(values.status(d, kOffset));
+    } else if (has_offset && std::isfinite(offset_sigma)) {
+      offset_pm = "±" + ChronyTime(offset_sigma * to_seconds, false);
+    }
+    lines.push_back(
+        Padded(devices.name(d), name_width, true) + "  " +
+        Padded(has_offset
+                   ? ChronyTime(values.value(d, kOffset) * to_seconds, true)
+                   : "?",
+               8, false) +
+        "  " + Padded(offset_pm, 7, false) + "  " + Padded(skew, 10, false) +
+        "  " + Padded(skew_pm, 8, false) + "  " +
+        Padded(std::to_string(summary.readings[static_cast<size_t>(d)]), 8,
+               false) +
+        "  " +
+        Padded(ChronyTime(
+                   summary.last_residual[static_cast<size_t>(d)] * to_seconds,
+                   true),
+               8, false));
+  }
+  return lines;
+}
+
 }  // namespace macrocal::clock

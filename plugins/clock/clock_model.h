@@ -87,6 +87,9 @@ class ClockModel : public EventModel {
       const ParameterValues& values) const override;
   ReportSection Report(const DeviceRegistry& devices,
                        const ParameterValues& values) const override;
+  // clock, offset ± σ, skew ± σ (ppm), readings, last residual.
+  std::vector<std::string> SourcesTable(
+      const DeviceSummary& summary) const override;
 
   const ClockOptions& clock_options() const { return options_; }
   // Centres by device index of `devices`; fails naming a clock without one.
