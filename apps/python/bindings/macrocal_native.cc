@@ -30,6 +30,7 @@
 #include "macrocal/model_instance.h"
 #include "macrocal/positions.h"
 #include "macrocal/registry.h"
+#include "macrocal/row_filter.h"
 #include "macrocal/simulate_request.h"
 
 namespace py = pybind11;
@@ -124,6 +125,18 @@ Status ReadCalibration(const Json& r, CalibrationOptions* c,
   return Status::Ok();
 }
 
+// The request's "where": a list of "COLUMN=VALUE" (as `--where`).
+Result<std::vector<RowCondition>> ReadWhere(const Json& r) {
+  std::vector<RowCondition> out;
+  for (const std::string& spec :
+       Get<std::vector<std::string>>(r, "where", std::vector<std::string>{})) {
+    Result<RowCondition> c = ParseRowCondition(spec);
+    if (!c.ok()) return c.status();
+    out.push_back(std::move(c).value());
+  }
+  return out;
+}
+
 FaultOptions ReadFaultOptions(const Json& r) {
   FaultOptions options;
   options.alpha = Get<double>(r, "alpha", options.alpha);
@@ -193,6 +206,9 @@ py::dict FitCall(const std::string& text) {
         request.exclude_faults = ReadFaultOptions(r);
       }
       request.positions = Get<std::string>(r, "positions", "");
+      Result<std::vector<RowCondition>> where = ReadWhere(r);
+      if (!where.ok()) return where.status();
+      request.where = std::move(where).value();
       request.keep_input_rows = *aggregation == Aggregation::kNone;
       Result<FitOutcome> fit = Fit(registry, request);
       if (!fit.ok()) return fit.status();
@@ -244,11 +260,17 @@ py::dict FitCall(const std::string& text) {
 }
 
 py::dict ApplyCall(const std::string& params, const std::string& input,
-                   const std::string& column) {
+                   const std::string& column,
+                   const std::vector<std::string>& where) {
   ApplyRequest request;
   request.params = params;
   request.input = input;
   request.column = column;
+  for (const std::string& spec : where) {
+    Result<RowCondition> c = ParseRowCondition(spec);
+    if (!c.ok()) return ErrorDict(c.status());
+    request.where.push_back(std::move(c).value());
+  }
   std::optional<Result<ApplyOutcome>> applied;
   {
     py::gil_scoped_release release;
@@ -298,6 +320,9 @@ py::dict CompareCall(const std::string& text) {
           ParseAggregation(Get<std::string>(r, "aggregate", "none"));
       if (!aggregation.ok()) return aggregation.status();
       request.aggregate = *aggregation;
+      Result<std::vector<RowCondition>> where = ReadWhere(r);
+      if (!where.ok()) return where.status();
+      request.where = std::move(where).value();
       Result<CompareOutcome> compared = Compare(registry, request);
       if (!compared.ok()) return compared.status();
       // As `macrocal compare --format json` writes it.
@@ -356,6 +381,9 @@ py::dict FaultsCall(const std::string& text) {
               "sigma must be calibration, weights or data, not '" + sigma +
               "'");
         }
+        Result<std::vector<RowCondition>> where = ReadWhere(r);
+        if (!where.ok()) return where.status();
+        request.where = std::move(where).value();
         report = TestAgainstCalibration(registry, request, options);
       } else {
         FitRequest request;
@@ -368,6 +396,9 @@ py::dict FaultsCall(const std::string& text) {
             !s.ok()) {
           return s;
         }
+        Result<std::vector<RowCondition>> where = ReadWhere(r);
+        if (!where.ok()) return where.status();
+        request.where = std::move(where).value();
         report = DetectFaults(registry, request, options);
       }
       if (!report.ok()) return report.status();
@@ -502,7 +533,7 @@ PYBIND11_MODULE(macrocal_native, m) {
       .def_property_readonly("name", &macrocal::MemoryInput::name);
   m.def("fit", &mp::FitCall, py::arg("request"));
   m.def("apply", &mp::ApplyCall, py::arg("params"), py::arg("input"),
-        py::arg("column"));
+        py::arg("column"), py::arg("where"));
   m.def("compare", &mp::CompareCall, py::arg("request"));
   m.def("faults", &mp::FaultsCall, py::arg("request"));
   m.def("simulate", &mp::SimulateCall, py::arg("layout"), py::arg("options"),

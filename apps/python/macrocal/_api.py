@@ -56,6 +56,21 @@ def _dumps(request):
     return json.dumps(request, default=_json_value)
 
 
+def _where(where):
+    """`where` as `--where` takes it: "COLUMN=VALUE", a list of them, or a
+    dict {column: value}; every condition must hold for a row to be used."""
+    if where is None:
+        return []
+    if isinstance(where, str):
+        return [where]
+    if isinstance(where, dict):
+        return ["%s=%s" % (k, v) for k, v in where.items()]
+    if isinstance(where, (list, tuple)) and all(isinstance(w, str) for w in where):
+        return list(where)
+    raise InputError("where must be \"COLUMN=VALUE\", a list of them or a dict "
+                     "{column: value}", "invalid_argument")
+
+
 def _texts(**values):
     """Arguments that name something (model, method, ...) must be texts."""
     for key, value in values.items():
@@ -117,7 +132,7 @@ def _data(inputs, data):
 
 def fit(data, model=None, method=None, unit=None, gauge=None, loss=None,
         options=None, hold=None, prior=None, aggregate=None, positions=None,
-        exclude_faults=False, **model_options):
+        exclude_faults=False, where=None, **model_options):
     """Fits a model to observations, as `macrocal fit` does.
 
     data:     a DataFrame, a dict of columns (numpy arrays or lists) or a path
@@ -142,6 +157,8 @@ def fit(data, model=None, method=None, unit=None, gauge=None, loss=None,
               joint localisation and calibration.
     exclude_faults: detect faults first and fit without the readings
               excluded.
+    where:    only the rows where every condition holds, as `--where`:
+              "channel=11", a list of them or a dict {"channel": 11}.
     **model_options: the model's options (tie_tx_rx=True, fixed_gain=True,
               ...), checked against the registry as the command line
               checks its flags.
@@ -156,7 +173,8 @@ def fit(data, model=None, method=None, unit=None, gauge=None, loss=None,
     path, frame = _data(inputs, data)
     request = {"model": model or "", "input": path,
                "model_options": _model_options(unit, model_options),
-               "method": method or "", "exclude_faults": bool(exclude_faults)}
+               "method": method or "", "exclude_faults": bool(exclude_faults),
+               "where": _where(where)}
     if gauge is not None:
         request["gauge"] = gauge
     if loss is not None:
@@ -174,7 +192,7 @@ def fit(data, model=None, method=None, unit=None, gauge=None, loss=None,
     return FitResult(native, frame)
 
 
-def apply(params, data, column="calibrated"):
+def apply(params, data, column="calibrated", where=None):
     """Calibrates readings with a parameter file, as `macrocal apply` does.
 
     params: a FitResult, a dict (a parameter file) or a path to one.
@@ -188,7 +206,7 @@ def apply(params, data, column="calibrated"):
     inputs = Inputs()
     params_path = inputs.parameters(params)
     path, frame = _data(inputs, data)
-    native = _check(_native.apply(params_path, path, str(column)))
+    native = _check(_native.apply(params_path, path, str(column), _where(where)))
     table = read_csv_text(native["csv"])
     if frame is not None and len(frame) == len(table):
         out = frame.reset_index(drop=True).copy()
@@ -223,7 +241,7 @@ def _folds(folds):
 
 def compare(data, model=None, methods=None, folds=5, unit=None, gauge=None,
             loss=None, seed=1, aggregate=None, positions=None, hold=None,
-            prior=None, options=None, **model_options):
+            prior=None, options=None, where=None, **model_options):
     """Compares the model's methods on observations with a known answer, as
     `macrocal compare` does: error on the data fitted (train) and held out
     (k-fold).
@@ -234,6 +252,7 @@ def compare(data, model=None, methods=None, folds=5, unit=None, gauge=None,
     positions: one more row per positions table or file (joint
                localisation), a path/table or a list of them.
     options:   reference, reference_receiver, hold_file, prior_file.
+    where:     only the rows where every condition holds (as in fit).
 
     Returns a DataFrame with one row per method (the label, and the keys of
     `macrocal compare --format json` flattened: train_rmse,
@@ -249,7 +268,8 @@ def compare(data, model=None, methods=None, folds=5, unit=None, gauge=None,
     k, blocked = _folds(folds)
     request = {"model": model or "", "input": path,
                "model_options": _model_options(unit, model_options),
-               "folds": k, "blocked": blocked, "seed": int(seed)}
+               "folds": k, "blocked": blocked, "seed": int(seed),
+               "where": _where(where)}
     if methods is not None:
         # A list, or one text of comma-separated names (as --methods).
         request["methods"] = (methods.split(",") if isinstance(methods, str)
@@ -288,7 +308,8 @@ def compare(data, model=None, methods=None, folds=5, unit=None, gauge=None,
 
 
 def faults(data, model=None, params=None, alpha=0.01, max_rounds=50,
-           unit=None, gauge=None, hold=None, options=None, **model_options):
+           unit=None, gauge=None, hold=None, options=None, where=None,
+           **model_options):
     """Flags misbehaving devices and readings, as `macrocal faults` does:
     the joint fit's global chi-square test, w-tests per reading, exclusion
     one at a time.
@@ -302,6 +323,7 @@ def faults(data, model=None, params=None, alpha=0.01, max_rounds=50,
             solver_tolerance, sigma_from_weights, hold_file, anchors;
             with params: sigma = "calibration" (default), "weights" or
             "data".
+    where:  only the rows where every condition holds (as in fit).
 
     Returns a FaultResult.
     """
@@ -311,7 +333,8 @@ def faults(data, model=None, params=None, alpha=0.01, max_rounds=50,
     path, frame = _data(inputs, data)
     request = {"model": model or "", "input": path,
                "model_options": _model_options(unit, model_options),
-               "alpha": float(alpha), "max_rounds": int(max_rounds)}
+               "alpha": float(alpha), "max_rounds": int(max_rounds),
+               "where": _where(where)}
     if gauge is not None:
         request["gauge"] = gauge
     if params is not None:
