@@ -224,3 +224,25 @@ def test_models_and_version():
     assert "joint" in tof["methods"]
     assert any(o["name"] == "tie_tx_rx" for o in tof["options"])
     assert macrocal.__version__.count(".") == 2
+
+
+def test_where_selects_rows_as_the_clis_where(cli, tmp_path):
+    # Half the rows in phase "a": the same parameter file as --where, and
+    # apply calibrates the rows the condition keeps.
+    frame = read(CALAMARI)
+    frame["phase"] = np.where(np.arange(len(frame)) % 2 == 0, "a", "b")
+    path = tmp_path / "phased.csv"
+    frame.to_csv(path, index=False, float_format="%.17g")
+    cli("fit", "--model", "tof", "--unit", "cm", "--where", "phase=a", path,
+        "-o", tmp_path / "cli.json")
+    result = macrocal.fit(frame, model="tof", unit="cm", where="phase=a")
+    result.save(tmp_path / "py.json")
+    assert (tmp_path / "py.json").read_bytes() == \
+        (tmp_path / "cli.json").read_bytes()
+    assert result.statistics["observations"] == len(frame) // 2
+    assert macrocal.fit(frame, model="tof", unit="cm",
+                        where={"phase": "a"}).json_text == result.json_text
+    kept = macrocal.apply(result, frame, where=["phase=b"])
+    assert len(kept) == len(frame) // 2
+    with pytest.raises(macrocal.InputError, match="no column 'channel'"):
+        macrocal.fit(frame, model="tof", unit="cm", where="channel=11")
