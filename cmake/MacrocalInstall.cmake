@@ -5,6 +5,14 @@
 #   target_link_libraries(app PRIVATE macrocal::macrocal)   # or macrocal::core,
 #                                                           # macrocal::ranging, ...
 include(CMakePackageConfigHelpers)
+if(NOT BUILD_SHARED_LIBS)
+  # Static libraries would carry their private dependencies (CHOLMOD, hypre,
+  # Ipopt, Ceres, ...) into every consumer's link, and the package defines
+  # no targets for them: only a shared build installs a CMake package.
+  message(STATUS "BUILD_SHARED_LIBS=OFF: macrocal's CMake package is not installed "
+                 "(static libraries serve a build tree that includes macrocal)")
+  return()
+endif()
 set(MACROCAL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/macrocal)
 install(EXPORT macrocalTargets NAMESPACE macrocal:: DESTINATION ${MACROCAL_CMAKE_DIR})
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/macrocalConfig.cmake.in

@@ -280,7 +280,7 @@ std::string FitReportText(const FitOutcome& fit) {
       const double x = q.value[static_cast<size_t>(d)];
       const double sigma = q.sigma[static_cast<size_t>(d)];
       out << "\t";
-      if (!std::isfinite(x)) {
+      if (!q.Writable(x)) {
         out << "unidentified";
         continue;
       }
@@ -341,6 +341,17 @@ double FitNoiseScale(const FitOutcome& fit) {
                    static_cast<double>(dof));
 }
 
+// The --where conditions the rows were selected by, as COLUMN=VALUE texts
+// (the parameter file records them: a report or a refit can select the
+// same rows).
+nlohmann::json WhereJson(const FitOutcome& fit) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const RowCondition& c : fit.data.where) {
+    out.push_back(c.column + "=" + c.value);
+  }
+  return out;
+}
+
 ParameterReport FitParameterReport(const FitOutcome& fit) {
   const double noise = FitNoiseScale(fit);
   const nlohmann::json noise_json =
@@ -349,6 +360,7 @@ ParameterReport FitParameterReport(const FitOutcome& fit) {
     ParameterReport r =
         PairParameterReport(*fit.model.pair, fit.data.pairs, fit.result);
     r.extra_fit = {{"noise_scale", noise_json}};
+    if (!fit.data.where.empty()) r.extra_fit["where"] = WhereJson(fit);
     return r;
   }
   const EventObservations& obs = fit.data.events;
@@ -386,6 +398,7 @@ ParameterReport FitParameterReport(const FitOutcome& fit) {
                  {"single_reading_events", fit.events.single_reading_events},
                  {"pair_rows", fit.events.pair_rows},
                  {"noise_scale", noise_json}};
+  if (!fit.data.where.empty()) r.extra_fit["where"] = WhereJson(fit);
   return r;
 }
 

@@ -59,7 +59,7 @@ nlohmann::json DeviceJson(const ParameterReport& report, int32_t d) {
       const double x = q.value[static_cast<size_t>(d)];
       const double s = q.sigma[static_cast<size_t>(d)];
       json v = {{"unit", q.unit}};
-      if (!std::isfinite(x)) {
+      if (!q.Writable(x)) {
         v["value"] = nullptr;
       } else if (q.integer) {
         v["value"] = static_cast<int64_t>(std::llround(x));
@@ -300,7 +300,7 @@ std::string ParametersToCsv(const ParameterReport& report) {
       const double x = q.value[static_cast<size_t>(d)];
       const double s = q.sigma[static_cast<size_t>(d)];
       out << CsvEscape(devices.name(d)) << ',' << CsvEscape(q.name) << ',';
-      if (std::isfinite(x)) {
+      if (q.Writable(x)) {
         out << (q.integer ? std::to_string(std::llround(x))
                           : FormatShortest(x));
       }

@@ -78,6 +78,26 @@ TEST_F(WhereCliTest, FitOfTheRowsKeptEqualsAFitOfThoseRowsAlone) {
       << none.err;
 }
 
+TEST_F(WhereCliTest, OtherInputErrorsAreNotHiddenByWhere) {
+  // A model column the file lacks is named, not "no row has ...".
+  const std::string no_truth = Write("no-truth.csv",
+                                     "transmitter,receiver,measured,session\n"
+                                     "n0,n1,3,a\n");
+  RunResult missing = Run("fit --model tof " + no_truth + " --where session=b");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("truth"), std::string::npos) << missing.err;
+  EXPECT_EQ(missing.err.find("no row has"), std::string::npos) << missing.err;
+  // A malformed line before the first row kept keeps its line number.
+  const std::string bad = Write("bad.csv",
+                                "transmitter,receiver,measured,truth,session\n"
+                                "n0,n1,3,1,a\n\"n1,n2,3,1,a\nn1,n2,4,1,b\n");
+  RunResult malformed = Run("fit --model tof " + bad + " --where session=b");
+  EXPECT_EQ(malformed.exit_code, 2);
+  EXPECT_NE(malformed.err.find(bad + ":3"), std::string::npos) << malformed.err;
+  EXPECT_EQ(malformed.err.find("no row has"), std::string::npos)
+      << malformed.err;
+}
+
 TEST_F(WhereCliTest, AMissingColumnIsAnErrorNamingFileAndColumn) {
   for (const std::string& command :
        {std::string("fit --model tof"), std::string("compare --model tof"),

@@ -272,9 +272,12 @@ py::dict ApplyCall(const std::string& params, const std::string& input,
     request.where.push_back(std::move(c).value());
   }
   std::optional<Result<ApplyOutcome>> applied;
-  {
+  try {
     py::gil_scoped_release release;
     applied.emplace(Apply(BuiltinRegistry(), request));
+  } catch (const std::exception& e) {  // out of memory
+    return ErrorDict(
+        InvalidArgument(std::string("python: apply: ") + e.what()));
   }
   if (!applied->ok()) return ErrorDict(applied->status());
   py::dict out;
@@ -434,10 +437,13 @@ py::dict SimulateCall(const std::string& layout, const std::string& options,
   Result<Json> f = ParseRequest(fault_options);
   if (!f.ok()) return ErrorDict(f.status());
   std::optional<Result<Simulated>> sim;
-  {
+  try {
     py::gil_scoped_release release;
     sim.emplace(
         Simulate(BuiltinRegistry(), layout, *o, f->empty() ? Json() : *f));
+  } catch (const std::exception& e) {  // out of memory, a bad option type
+    return ErrorDict(
+        InvalidArgument(std::string("python: simulate: ") + e.what()));
   }
   if (!sim->ok()) return ErrorDict(sim->status());
   py::dict out;

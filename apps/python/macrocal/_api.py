@@ -56,6 +56,18 @@ def _dumps(request):
     return json.dumps(request, default=_json_value)
 
 
+def _where_value(value):
+    """A value as the cells of a DataFrame are written (true/false, repr of
+    a float), so that a condition matches the cell it names."""
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    return str(value)
+
+
 def _where(where):
     """`where` as `--where` takes it: "COLUMN=VALUE", a list of them, or a
     dict {column: value}; every condition must hold for a row to be used."""
@@ -64,7 +76,7 @@ def _where(where):
     if isinstance(where, str):
         return [where]
     if isinstance(where, dict):
-        return ["%s=%s" % (k, v) for k, v in where.items()]
+        return ["%s=%s" % (k, _where_value(v)) for k, v in where.items()]
     if isinstance(where, (list, tuple)) and all(isinstance(w, str) for w in where):
         return list(where)
     raise InputError("where must be \"COLUMN=VALUE\", a list of them or a dict "

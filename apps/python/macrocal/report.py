@@ -1062,8 +1062,13 @@ def gather(params_path, data, compare=True, positions=None, folds=5):
         if not callable(getattr(macrocal, name, None)):
             raise ReportError("the macrocal package has no %s(): is it built and on "
                               "PYTHONPATH?" % name)
-    calibrated = macrocal.apply(params_path, data)
-    faults = _json_of(macrocal.faults(data, params=params_path))
+    # The rows the fit used: the --where conditions the parameter file records.
+    where = list((params.get("fit") or {}).get("where") or [])
+    calibrated = macrocal.apply(params_path, data, where=where)
+    faults = _json_of(macrocal.faults(data, params=params_path, where=where))
+    if where:
+        # The observations are the rows kept, as apply returned them.
+        observations = calibrated.drop(columns=["calibrated"]).reset_index(drop=True)
     comparison = None
     if compare:
         model = params["model"]
@@ -1072,6 +1077,7 @@ def gather(params_path, data, compare=True, positions=None, folds=5):
         unit = (model.get("options") or {}).get("unit")
         kwargs = dict(options)
         kwargs["folds"] = folds
+        kwargs["where"] = where
         if unit is not None:
             kwargs["unit"] = unit
         # The fit's loss and gauge, when not the defaults, for the methods compared.

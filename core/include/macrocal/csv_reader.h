@@ -79,6 +79,8 @@ class CsvReader {
   }
   // Records read and skipped by the conditions of Where so far.
   int64_t skipped() const { return skipped_; }
+  // Whether Next reached the end of the input without an error.
+  bool finished() const { return finished_; }
 
   // Reads the next record (of those Where keeps). Returns false at the end
   // of the file, and false with *status set when the input is bad. Views
@@ -137,6 +139,7 @@ class CsvReader {
   ProgressSink* progress_ = nullptr;
   RowFilter filter_;
   int64_t skipped_ = 0;
+  bool finished_ = false;
   struct CaptureTo {
     int column;
     std::vector<double>* values;

@@ -106,9 +106,9 @@ class EventModel {
     return {};
   }
 
-  // A table of the devices in the manner of `chronyc sources` for the text
-  // report (one line per entry, header first; DeviceSummary), e.g. a
-  // clock's offset and skew with their σ, readings and last residual.
+  // A summary table of the devices for the text report (one line per
+  // entry, header first; DeviceSummary): e.g. each device's parameters
+  // with their σ, its readings and its last residual.
   // Default: none.
   virtual std::vector<std::string> SourcesTable(
       const DeviceSummary& summary) const {

@@ -36,6 +36,7 @@
 #ifndef MACROCAL_MODEL_H_
 #define MACROCAL_MODEL_H_
 
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <string>
@@ -106,8 +107,8 @@ struct ParameterConstraints {
 // A column a model reads when it is there, only to advise: when its values
 // spread widely (the 5th to the 95th percentile over the rows fitted span
 // at least `wide_spread`, in `unit`) and the fit's residuals correlate with
-// it (|Spearman rho| >= 0.3), the fit has a note with `advice`. E.g. a UWB
-// range's receive power.
+// it (|Spearman rho| >= 0.3), the fit has a note with `advice`. E.g. the
+// received signal strength of a radio range.
 struct DiagnosticColumn {
   std::string name;
   std::string unit;
@@ -138,14 +139,21 @@ struct ReportSection {
 
 // A quantity derived from each device's parameters (Model::Derived).
 struct DerivedQuantity {
-  std::string name;  // e.g. "tx_antenna_delay"
-  std::string unit;  // e.g. "DW1000"
+  std::string name;  // e.g. "tx_delay"
+  std::string unit;  // e.g. "counts"
   std::string description;
   // Written rounded to the nearest integer (a register value); the JSON
   // parameter file keeps the unrounded value too.
   bool integer = false;
   std::vector<double> value;  // per device; NaN: not available
   std::vector<double> sigma;  // per device; NaN: no standard error
+
+  // Whether value x can be written: finite, and for an integer quantity
+  // within ±2^53 (exactly an int64; beyond, rounding is meaningless and
+  // llround undefined): otherwise it is reported as not available.
+  bool Writable(double x) const {
+    return std::isfinite(x) && (!integer || std::abs(x) <= 9007199254740992.0);
+  }
 };
 
 struct DerivedQuantities {
@@ -286,9 +294,9 @@ class Model {
   }
 
   // Quantities per device derived from its parameters in a unit the user
-  // needs elsewhere (DerivedQuantities, e.g. a radio's antenna-delay
-  // registers), written beside the parameters in the text report and the
-  // parameter files. `covariance(d, a, b)`: of slots a and b of device d,
+  // needs elsewhere (DerivedQuantities, e.g. values to write into a
+  // device's registers), written beside the parameters in the text report and
+  // the parameter files. `covariance(d, a, b)`: of slots a and b of device d,
   // NaN without standard errors. Default: none.
   virtual DerivedQuantities Derived(const DeviceRegistry& devices,
                                     const ParameterValues& values,

@@ -233,7 +233,10 @@ Status CsvReader::Where(const std::vector<RowCondition>& conditions) {
 
 bool CsvReader::Next(Status* status) {
   for (;;) {
-    if (!NextRecord(status)) return false;
+    if (!NextRecord(status)) {
+      finished_ = status->ok();
+      return false;
+    }
     if (filter_.empty() ||
         filter_.Keep([this](int column) { return Field(column); })) {
       break;

@@ -11,11 +11,14 @@
 namespace macrocal {
 namespace {
 
-// A read that failed after --where kept no row: say so rather than what an
-// empty file lacks.
+// A read that failed because --where kept no row of a well-formed file: say
+// so rather than what an empty file lacks. Any other failure (a missing
+// column, a malformed line before the first row kept) is reported as is.
 Status NothingSelected(const CsvReader& reader, const DatasetOptions& options,
                        Status failed) {
-  if (options.where.empty() || reader.row() >= 0) return failed;
+  if (options.where.empty() || reader.row() >= 0 || !reader.finished()) {
+    return failed;
+  }
   return InvalidInput(reader.name() + ": no row has " +
                       RowConditionsText(options.where) + " (" +
                       std::to_string(reader.skipped()) + " rows read)");
