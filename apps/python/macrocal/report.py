@@ -971,8 +971,22 @@ def render_html(params, observations, calibrated=None, faults=None, comparison=N
     out.append(_faults_tables(faults))
     out.append('<h2 id="comparison">%d. Comparison of methods</h2>' % (len(figures) + 2))
     out.append(_comparison_table(comparison))
+    out.append("<footer><p>%s</p></footer>" % _e(_written_by(params)))
     out.append("</body></html>\n")
     return "".join(out)
+
+
+def _written_by(params):
+    """Which program wrote the report and the parameter file it shows."""
+    try:
+        from . import macrocal_native
+        version = macrocal_native.__version__
+    except ImportError:  # the pure functions without the native module
+        version = None
+    fitted = str(params.get("program", "macrocal"))  # e.g. "macrocal 0.1.0"
+    if version is None:
+        return "Report of a parameter file written by %s." % fitted
+    return "Written by macrocal %s, from a parameter file written by %s." % (version, fitted)
 
 
 # --------------------------------------------------------------------------
