@@ -42,7 +42,8 @@ TEST_F(HelpCliTest, AnUnknownCommandIsNamedWithTheNearestOne) {
   RunResult r = Run("fitt obs.csv");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("macrocal: unknown command 'fitt'; commands: simulate, "
-                       "fit, apply, compare, faults, models, man, completion "
+                       "fit, apply, compare, faults, models, report, man, "
+                       "completion "
                        "(did you mean 'fit'?)"),
             std::string::npos)
       << r.err;
