@@ -23,6 +23,15 @@ from ._results import FaultResult, FitResult, Simulation
 
 __version__ = _native.__version__
 
+
+def __getattr__(name):
+    # macrocal.report (the HTML report) is imported when first used: it
+    # needs matplotlib, which `import macrocal` alone does not.
+    if name == "report":
+        import importlib
+        return importlib.import_module(".report", __name__)
+    raise AttributeError(f"module 'macrocal' has no attribute '{name}'")
+
 __all__ = [
     "Error", "FaultResult", "FitResult", "InputError", "Simulation",
     "__version__", "apply", "compare", "default_model", "faults", "fit",

@@ -1044,6 +1044,8 @@ def write_atomically(path, text):
 
 
 def _json_of(result):
+    if isinstance(result, pd.DataFrame) and isinstance(result.attrs.get("json"), dict):
+        return result.attrs["json"]  # macrocal.compare: the whole JSON
     if result is None or isinstance(result, (dict, pd.DataFrame)):
         return result
     j = getattr(result, "json", None)

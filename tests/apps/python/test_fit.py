@@ -246,3 +246,9 @@ def test_where_selects_rows_as_the_clis_where(cli, tmp_path):
     assert len(kept) == len(frame) // 2
     with pytest.raises(macrocal.InputError, match="no column 'channel'"):
         macrocal.fit(frame, model="tof", unit="cm", where="channel=11")
+
+
+def test_the_report_module_is_an_attribute_of_the_package():
+    assert macrocal.report.render_html is not None
+    with pytest.raises(AttributeError):
+        macrocal.no_such_thing

@@ -90,6 +90,10 @@ def test_module_writes_the_report_of_the_pieces(tof):
     text = open(os.path.join(folder, "report.html"), encoding="utf-8").read()
     assert text.count('<img id="fig-') == 4
     assert "Comparison of methods" in text and "No comparison" not in text
+    # The comparison as `compare` prints it (fitted / held out, in %), not
+    # the package's DataFrame column by column.
+    assert "held out" in text and "avg rel err" in text
+    assert "train_avg_rel_error" not in text
     code, err = run_module(["--params", "p.json", "obs.csv", "-o", "again.html"], folder)
     assert code == 0, err
     assert open(os.path.join(folder, "again.html"), encoding="utf-8").read() == text
