@@ -123,10 +123,8 @@ void AddReportCommand(CLI::App& app, const CommandLine& line, Action* run) {
   auto args = std::make_shared<ReportArgs>();
   CLI::App* cmd = app.add_subcommand(
       "report",
-      "One self-contained HTML page for a fit: estimated against true "
-      "values before and after calibration, residual histograms, "
-      "per-device estimates with ±σ, the network with flagged devices, the "
-      "notes and the comparison of methods (docs/report.md)");
+      "one self-contained HTML page for a fit: figures, notes, flagged "
+      "devices and the comparison of methods");
   cmd->add_option("--params", args->params,
                   "Parameter file written by `macrocal fit -o`")
       ->required();
@@ -142,7 +140,8 @@ void AddReportCommand(CLI::App& app, const CommandLine& line, Action* run) {
                   "at; default: classical MDS of the true distances");
   cmd->add_option("--folds", args->folds,
                   "Folds of the comparison's held-out evaluation (0: none)")
-      ->check(CLI::Range(0, 1000));
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
   cmd->callback([args, run] { *run = [args] { return RunReport(*args); }; });
 }
 
